@@ -1,0 +1,1 @@
+"""gmsh builders of pads with hierarchical channel networks (installed as treadsim.geometry)."""

@@ -1,0 +1,1 @@
+"""dolfinx/PETSc solvers of the squeeze-out equation (installed as treadsim.solvers)."""

@@ -1,0 +1,97 @@
+"""The ``treadsim`` command line: argument parsing and one-line user errors, nothing else.
+
+Each sub-command validates its input files first, then hands over to the module that does the
+work. Arguments after ``--`` that start with ``-`` are PETSc options.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import SceneError, UserError
+
+MESH_FORMATS = ("msh", "xdmf", "vtu", "png")
+
+
+def _formats(text: str) -> list[str]:
+    formats = [f.strip() for f in text.split(",") if f.strip()]
+    for f in formats:
+        if f not in MESH_FORMATS:
+            raise SceneError("--format", f, "must be a comma list of " + ",".join(MESH_FORMATS))
+    return formats
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="treadsim",
+        description="Squeeze-out of fluid from soft contacts with hierarchical drainage "
+                    "channels. PETSc options go after '--', e.g. -- -snes_monitor.")
+    p.add_argument("--version", action="store_true", help="print versions and exit")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    m = sub.add_parser("mesh", help="build the scene's pad and export its mesh")
+    m.add_argument("scene", help="scene file (TOML)")
+    m.add_argument("-o", "--output", default="results/mesh", help="output folder")
+    m.add_argument("--format", default="msh,xdmf,vtu,png",
+                   help="comma list of msh, xdmf, vtu, png (default: all)")
+    m.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene field, e.g. numerics.mesh_size=2")
+
+    s = sub.add_parser("surface", help="plot and tabulate the roughness closures of a scene")
+    s.add_argument("scene", help="scene file (TOML)")
+    s.add_argument("-o", "--output", default="results/surface", help="output folder")
+    s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene field")
+    return p
+
+
+def _versions() -> str:
+    from . import __version__
+
+    lines = [f"treadsim {__version__}", f"python {sys.version.split()[0]}"]
+    for mod in ("dolfinx", "gmsh", "petsc4py", "numpy", "scipy"):
+        try:
+            lines.append(f"{mod} {__import__(mod).__version__}")
+        except Exception:  # noqa: BLE001 - an absent optional package is reported, not raised
+            lines.append(f"{mod} not installed")
+    return "\n".join(lines)
+
+
+def _run(args, petsc_args: list[str]) -> None:
+    from .scene import load_scene
+
+    if args.command == "mesh":
+        formats = _formats(args.format)
+        scene = load_scene(args.scene, args.set)
+        from .geometry.export import mesh_command
+
+        mesh_command(scene, Path(args.output), formats)
+    elif args.command == "surface":
+        scene = load_scene(args.scene, args.set)
+        from .surface_report import surface_command
+
+        surface_command(scene, Path(args.output))
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    petsc_args: list[str] = []
+    if "--" in argv:
+        i = argv.index("--")
+        argv, petsc_args = argv[:i], argv[i + 1:]
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.version:
+        print(_versions())
+        return 0
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        _run(args, petsc_args)
+    except UserError as e:
+        print(f"treadsim {args.command}: error: {e}", file=sys.stderr)
+        return e.exit_code
+    return 0

@@ -1,0 +1,21 @@
+"""User-facing errors: one line, exit code 2, no traceback (the CLI prints them)."""
+
+
+class UserError(Exception):
+    """A problem with the user's input, reported as one line by the command line."""
+
+    exit_code = 2
+
+
+class SceneError(UserError):
+    """An invalid field in a scene or study file.
+
+    Args:
+        field: dotted path of the field, e.g. ``geometry.levels[1].pitch``.
+        value: the value found.
+        allowed: what is allowed, in words (``"> 0"``, ``"one of rigid, compliant"``).
+    """
+
+    def __init__(self, field: str, value, allowed: str):
+        self.field, self.value, self.allowed = field, value, allowed
+        super().__init__(f"{field} = {value!r}: {allowed}")

@@ -1,0 +1,435 @@
+"""Scene files: the typed, validated description of one squeeze-out problem (DESIGN.md s. 6).
+
+A scene is TOML with the tables ``[geometry]``, ``[rubber]``, ``[surface]``, ``[fluid]``,
+``[load]``, ``[time]``, ``[effects]`` and ``[numerics]``. Numbers are SI; strings with a unit
+(``"25 mm"``) are accepted. Every field is declared once below with its dimension, range and
+default; ``load_scene`` rejects unknown keys and reports the first bad field as a one-line
+``SceneError``. Nothing here meshes or solves.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import re
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from .errors import SceneError
+from .units import to_si
+
+REQUIRED = object()
+
+
+def _f(kind, default=REQUIRED, *, lo=None, lo_open=True, hi=None, hi_open=False, choices=None,
+       doc=""):
+    """Declare a scene field: ``kind`` is a dimension of ``units.DIMENSIONS`` or one of
+    int, bool, choice, choices, path, paths, options, section:<Class>, sections:<Class>,
+    list:<dimension>."""
+    meta = dict(kind=kind, lo=lo, lo_open=lo_open, hi=hi, hi_open=hi_open, choices=choices,
+                doc=doc)
+    if default is REQUIRED:
+        return field(default=None, metadata=meta | {"required": True})
+    if isinstance(default, (list, dict)):
+        return field(default_factory=lambda d=default: type(d)(d), metadata=meta)
+    if dataclasses.is_dataclass(default) and isinstance(default, type):
+        return field(default_factory=default, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+TREATMENTS = ("absent", "drained", "resolved", "homogenized")
+SIDES = ("x-", "x+", "y-", "y+")
+GEOMETRY_KINDS = ("rectangle", "disc", "blocks", "grooves", "grid", "hexpad")
+
+
+@dataclass
+class Level:
+    """One level of a channel hierarchy (coarsest first)."""
+
+    pitch: float = _f("length", lo=0, doc="distance between channel centre lines, m")
+    channel_width: float = _f("length", lo=0, doc="channel width, m")
+    channel_depth: float = _f("length", 1e-3, lo=0, doc="channel depth, m")
+    treatment: str = _f("choice", "resolved", choices=TREATMENTS,
+                        doc="absent | drained | resolved | homogenized")
+    pitch_y: float | None = _f("length", None, lo=0,
+                               doc="grid only: pitch along y, m (default: pitch)")
+
+
+@dataclass
+class Geometry:
+    """The pad: its kind and sizes (m). Which fields a kind uses is in ``GEOMETRY_FIELDS``."""
+
+    kind: str = _f("choice", choices=GEOMETRY_KINDS, doc=" | ".join(GEOMETRY_KINDS))
+    length: float | None = _f("length", None, lo=0, doc="along x (flow direction), m; "
+                              "for blocks the length of each block")
+    width: float | None = _f("length", None, lo=0, doc="along y, m")
+    radius: float | None = _f("length", None, lo=0, doc="disc and hexpad radius, m")
+    drained_sides: list = _f("choices", list(SIDES), choices=SIDES,
+                             doc="sides held at p = 0; the others are closed (no flux)")
+    count: int | None = _f("int", None, lo=1, lo_open=False, doc="blocks: number of blocks")
+    gap: float | None = _f("length", None, lo=0, doc="blocks: channel width between blocks, m")
+    channel_depth: float = _f("length", 1e-3, lo=0, doc="blocks: channel depth, m")
+    treatment: str = _f("choice", "drained", choices=("drained", "resolved"),
+                        doc="blocks: treatment of the channels between blocks")
+    levels: list = _f("sections:Level", [], doc="channel levels, coarsest first")
+    region: str = _f("choice", "full", choices=("full", "sector", "patch"),
+                     doc="hexpad: whole pad, a symmetric sector, or a square patch")
+    sector_angle: float = _f("angle", math.pi / 3, lo=0, hi=2 * math.pi,
+                             doc="hexpad sector opening angle, rad")
+    patch_size: float | None = _f("length", None, lo=0, doc="hexpad patch side, m")
+
+
+GEOMETRY_FIELDS = {
+    "rectangle": ({"length", "width"}, {"drained_sides"}),
+    "disc": ({"radius"}, set()),
+    "blocks": ({"length", "width", "count"},
+               {"gap", "channel_depth", "treatment", "drained_sides"}),
+    "grooves": ({"length", "width", "levels"}, {"drained_sides"}),
+    "grid": ({"length", "width", "levels"}, {"drained_sides"}),
+    "hexpad": ({"radius", "levels"}, {"region", "sector_angle", "patch_size"}),
+}
+"""kind -> (required fields, optional fields) besides ``kind``."""
+
+
+@dataclass
+class Rubber:
+    youngs_modulus: float = _f("pressure", 5e6, lo=0, doc="Young's modulus E, Pa")
+    poisson_ratio: float = _f("dimensionless", 0.5, lo=-1, hi=0.5, doc="Poisson ratio nu")
+    thickness: float = _f("length", 6e-3, lo=0, doc="layer thickness h0, m")
+
+    @property
+    def effective_modulus(self) -> float:
+        """Plane-strain modulus E* = E / (1 - nu^2), Pa."""
+        return self.youngs_modulus / (1.0 - self.poisson_ratio**2)
+
+
+SURFACE_MODELS = ("smooth", "exponential", "self-affine", "spectrum", "profiles")
+
+
+@dataclass
+class Surface:
+    """Roughness of one surface (``second`` adds a second surface's spectrum)."""
+
+    model: str = _f("choice", "smooth", choices=SURFACE_MODELS, doc=" | ".join(SURFACE_MODELS))
+    beta: float | None = _f("dimensionless", None, lo=0, doc="exponential: p_cont = beta E* "
+                            "exp(-u/u0)")
+    u0: float | None = _f("length", None, lo=0, doc="exponential: decay length, m")
+    hurst: float | None = _f("dimensionless", None, lo=0, hi=1, hi_open=True,
+                             doc="self-affine: Hurst exponent H in (0, 1)")
+    rms_height: float | None = _f("length", None, lo=0, doc="self-affine: rms height, m")
+    C0: float | None = _f("spectrum", None, lo=0, doc="self-affine: plateau C(q0), m^4 "
+                          "(instead of rms_height)")
+    rolloff_wavenumber: float | None = _f("wavenumber", None, lo=0, doc="self-affine: q0, 1/m")
+    cutoff_wavenumber: float | None = _f("wavenumber", None, lo=0, doc="self-affine: q1, 1/m")
+    rms_slope: float | None = _f("dimensionless", None, lo=0, doc="self-affine: fixes q1")
+    lowest_wavenumber: float | None = _f("wavenumber", None, lo=0,
+                                         doc="self-affine: qL, 1/m (default q0 / 10)")
+    file: str | None = _f("path", None, doc="spectrum: CSV of q (1/m), C (m^4)")
+    files: list = _f("paths", [], doc="profiles: CSV files of x (m), z (m)")
+    second: "Surface | None" = _f("section:Surface", None, doc="a second surface; spectra add")
+
+
+SURFACE_FIELDS = {
+    "smooth": ({"model"}, set()),
+    "exponential": ({"beta", "u0"}, set()),
+    "self-affine": ({"hurst", "rolloff_wavenumber"},
+                    {"rms_height", "C0", "cutoff_wavenumber", "rms_slope",
+                     "lowest_wavenumber", "second"}),
+    "spectrum": ({"file"}, {"second"}),
+    "profiles": ({"files"}, {"second"}),
+}
+
+
+@dataclass
+class Fluid:
+    viscosity: float = _f("viscosity", 1.4, lo=0, doc="Newtonian viscosity eta, Pa s")
+
+
+@dataclass
+class Load:
+    nominal_pressure: float = _f("pressure", 0.16e6, lo=0,
+                                 doc="load / area of the blocks (channels excluded), Pa")
+    initial_separation: float = _f("length", 100e-6, lo=0, doc="u(t = start), m")
+
+
+@dataclass
+class Time:
+    end: float = _f("time", 1e4, lo=0, doc="end of the run, s")
+    start: float = _f("time", 1e-6, lo=0, doc="first time after loading, s")
+    milestones: list = _f("list:length", [], doc="separations whose arrival times are reported, m")
+    outputs: list = _f("list:time", [], doc="times of field snapshots, s")
+
+
+@dataclass
+class Effects:
+    contact: str = _f("choice", "auto", choices=("auto", "none", "exponential", "persson"))
+    flow_factor: str = _f("choice", "auto", choices=("auto", "none", "patir-cheng", "bruggeman"))
+    block: str = _f("choice", "auto", choices=("auto", "rigid", "compliant"))
+
+
+@dataclass
+class Numerics:
+    method: str = _f("choice", "auto", choices=("auto", "reduced", "full"))
+    mesh_size: float = _f("dimensionless", 1.0, lo=0, doc="factor on the graded mesh sizes")
+    element_degree: int = _f("int", 1, lo=1, lo_open=False, hi=2, doc="1 (P1) or 2 (P2)")
+    elements_across_channel: int = _f("int", 2, lo=1, lo_open=False,
+                                      doc="minimum elements across the narrowest channel")
+    element_budget: int = _f("int", 2_000_000, lo=1, lo_open=False,
+                             doc="largest element count a build may make")
+    time_tolerance: float = _f("dimensionless", 1e-4, lo=0, hi=1, hi_open=True,
+                               doc="relative local error per time step")
+    table_points: int = _f("int", 40, lo=4, lo_open=False, doc="points of closure tables")
+    petsc_options: dict = _f("options", {}, doc="PETSc options, e.g. {ksp_type = 'preonly'}")
+
+
+@dataclass
+class Scene:
+    geometry: Geometry = _f("section:Geometry")
+    rubber: Rubber = _f("section:Rubber", Rubber)
+    surface: Surface = _f("section:Surface", Surface)
+    fluid: Fluid = _f("section:Fluid", Fluid)
+    load: Load = _f("section:Load", Load)
+    time: Time = _f("section:Time", Time)
+    effects: Effects = _f("section:Effects", Effects)
+    numerics: Numerics = _f("section:Numerics", Numerics)
+    source: str | None = field(default=None, metadata={"kind": "internal"})
+
+    def to_dict(self) -> dict:
+        """The resolved scene, all numbers SI (for summary.json)."""
+        d = dataclasses.asdict(self)
+        d.pop("source")
+        return d
+
+
+_SECTIONS = {c.__name__: c for c in (Level, Geometry, Rubber, Surface, Fluid, Load, Time,
+                                      Effects, Numerics)}
+
+
+def _range_text(m) -> str:
+    parts = []
+    if m["lo"] is not None:
+        parts.append(f"{'>' if m['lo_open'] else '>='} {m['lo']:g}")
+    if m["hi"] is not None:
+        parts.append(f"{'<' if m['hi_open'] else '<='} {m['hi']:g}")
+    return " and ".join(parts)
+
+
+def _check_range(path, raw, x, m):
+    if math.isnan(x) or math.isinf(x):
+        raise SceneError(path, raw, "must be a finite number")
+    lo, hi = m["lo"], m["hi"]
+    bad = (lo is not None and (x <= lo if m["lo_open"] else x < lo)) or \
+          (hi is not None and (x >= hi if m["hi_open"] else x > hi))
+    if bad:
+        raise SceneError(path, raw, f"must be {_range_text(m)}")
+
+
+def _convert(path: str, raw, m, base: Path | None):
+    kind = m["kind"]
+    if kind.startswith("section:"):
+        if not isinstance(raw, dict):
+            raise SceneError(path, raw, "must be a table")
+        return _load(_SECTIONS.get(kind[8:]) or Surface, raw, path, base)
+    if kind.startswith("sections:"):
+        if not isinstance(raw, list) or not all(isinstance(r, dict) for r in raw):
+            raise SceneError(path, raw, "must be an array of tables ([[...]])")
+        return [_load(_SECTIONS[kind[9:]], r, f"{path}[{i + 1}]", base)
+                for i, r in enumerate(raw)]
+    if kind == "choice":
+        if raw not in m["choices"]:
+            raise SceneError(path, raw, "must be one of " + ", ".join(m["choices"]))
+        return raw
+    if kind == "choices":
+        if not isinstance(raw, list) or any(r not in m["choices"] for r in raw):
+            raise SceneError(path, raw, "must be a list of " + ", ".join(m["choices"]))
+        if len(set(raw)) != len(raw):
+            raise SceneError(path, raw, "must not repeat an entry")
+        return list(raw)
+    if kind == "int":
+        if isinstance(raw, bool) or not isinstance(raw, int):
+            raise SceneError(path, raw, "must be an integer")
+        _check_range(path, raw, raw, m)
+        return raw
+    if kind == "bool":
+        if not isinstance(raw, bool):
+            raise SceneError(path, raw, "must be true or false")
+        return raw
+    if kind in ("path", "paths"):
+        items = [raw] if kind == "path" else raw
+        if not isinstance(items, list) or not items or not all(isinstance(s, str) for s in items):
+            raise SceneError(path, raw, "must be a file name" if kind == "path"
+                             else "must be a non-empty list of file names")
+        resolved = [str((base / s) if base and not Path(s).is_absolute() else Path(s))
+                    for s in items]
+        for s, r in zip(items, resolved):
+            if not Path(r).is_file():
+                raise SceneError(path, s, f"no such file ({r})")
+        return resolved[0] if kind == "path" else resolved
+    if kind == "options":
+        if not isinstance(raw, dict) or not all(
+                isinstance(v, (str, int, float, bool)) for v in raw.values()):
+            raise SceneError(path, raw, "must be a table of PETSc option names to values")
+        return {str(k).lstrip("-"): v for k, v in raw.items()}
+    if kind.startswith("list:"):
+        if not isinstance(raw, list):
+            raise SceneError(path, raw, f"must be a list of {kind[5:]}s")
+        return sorted(_convert(f"{path}[{i + 1}]", r, m | {"kind": kind[5:]}, base)
+                      for i, r in enumerate(raw))
+    try:
+        x = to_si(raw, kind)
+    except ValueError as e:
+        raise SceneError(path, raw, f"{e}") from None
+    _check_range(path, raw, x, m)
+    return x
+
+
+def _load(cls, data: dict, prefix: str, base: Path | None):
+    fields = {f.name: f for f in dataclasses.fields(cls) if f.metadata.get("kind") != "internal"}
+    join = (lambda n: f"{prefix}.{n}") if prefix else (lambda n: n)
+    for key in data:
+        if key not in fields:
+            raise SceneError(join(key), data[key],
+                             "unknown key; allowed: " + ", ".join(fields))
+    values = {}
+    for name, f in fields.items():
+        path = join(name)
+        if name in data:
+            values[name] = _convert(path, data[name], f.metadata, base)
+        elif f.metadata.get("required") and cls is not Geometry and cls is not Surface:
+            raise SceneError(path, None, "is required")
+    obj = cls(**values)
+    if cls is Geometry:
+        _check_geometry(obj, set(data), prefix)
+    elif cls is Surface:
+        _check_surface(obj, set(data), prefix)
+    elif cls is Level and obj.channel_width >= obj.pitch:
+        raise SceneError(f"{prefix}.channel_width", obj.channel_width,
+                         f"must be < pitch ({obj.pitch:g} m)")
+    return obj
+
+
+def _check_kind_fields(prefix, kind, given, table):
+    required, optional = table[kind]
+    for name in sorted(given - required - optional - {"kind", "model"}):
+        raise SceneError(f"{prefix}.{name}", "...", f"is not used by {kind!r}; "
+                         f"{kind!r} takes " + ", ".join(sorted(required | optional)))
+    for name in sorted(required - given - {"model"}):
+        raise SceneError(f"{prefix}.{name}", None, f"is required for {kind!r}")
+
+
+def _check_geometry(g: Geometry, given: set, prefix: str):
+    if "kind" not in given:
+        raise SceneError(f"{prefix}.kind", None, "is required: one of " + ", ".join(GEOMETRY_KINDS))
+    _check_kind_fields(prefix, g.kind, given, GEOMETRY_FIELDS)
+    if g.kind == "blocks" and g.count > 1 and g.gap is None:
+        raise SceneError(f"{prefix}.gap", None, "is required for 'blocks' with count > 1")
+    if g.levels is not None and g.kind in ("grooves", "grid", "hexpad"):
+        if not g.levels:
+            raise SceneError(f"{prefix}.levels", [], "needs at least one level")
+        for i in range(1, len(g.levels)):
+            fine, coarse = g.levels[i], g.levels[i - 1]
+            if fine.pitch >= coarse.pitch - coarse.channel_width:
+                raise SceneError(f"{prefix}.levels[{i + 1}].pitch", fine.pitch,
+                                 f"levels do not nest: must be < the blocks of level {i} "
+                                 f"({coarse.pitch - coarse.channel_width:g} m)")
+            if fine.channel_width >= coarse.channel_width:
+                raise SceneError(f"{prefix}.levels[{i + 1}].channel_width", fine.channel_width,
+                                 f"levels do not nest: must be < level {i}'s "
+                                 f"({coarse.channel_width:g} m)")
+    if g.kind == "hexpad" and g.region == "patch" and g.patch_size is None:
+        raise SceneError(f"{prefix}.patch_size", None, "is required for region = 'patch'")
+
+
+def _check_surface(s: Surface, given: set, prefix: str):
+    _check_kind_fields(prefix, s.model, given, SURFACE_FIELDS)
+    if s.model == "self-affine":
+        if (s.rms_height is None) == (s.C0 is None):
+            raise SceneError(f"{prefix}.rms_height", s.rms_height,
+                             "give exactly one of rms_height and C0")
+        if (s.cutoff_wavenumber is None) == (s.rms_slope is None):
+            raise SceneError(f"{prefix}.cutoff_wavenumber", s.cutoff_wavenumber,
+                             "give exactly one of cutoff_wavenumber and rms_slope")
+        if s.cutoff_wavenumber is not None and s.cutoff_wavenumber <= s.rolloff_wavenumber:
+            raise SceneError(f"{prefix}.cutoff_wavenumber", s.cutoff_wavenumber,
+                             f"must be > rolloff_wavenumber ({s.rolloff_wavenumber:g} 1/m)")
+        if s.lowest_wavenumber is not None and s.lowest_wavenumber > s.rolloff_wavenumber:
+            raise SceneError(f"{prefix}.lowest_wavenumber", s.lowest_wavenumber,
+                             f"must be <= rolloff_wavenumber ({s.rolloff_wavenumber:g} 1/m)")
+    if s.second is not None and s.second.second is not None:
+        raise SceneError(f"{prefix}.second.second", "...", "only two surfaces can be combined")
+
+
+# --- dotted paths: --set overrides and study sweeps ------------------------------------------
+
+_PATH_PART = re.compile(r"^([A-Za-z_][A-Za-z0-9_]*)(?:\[(\d+)\])?$")
+
+
+def set_by_path(raw: dict, key: str, value) -> None:
+    """Set ``value`` at a dotted path such as ``geometry.levels[2].pitch`` (1-based index)
+    in a raw scene dict, creating tables as needed."""
+    parts = key.split(".")
+    node = raw
+    for depth, part in enumerate(parts):
+        m = _PATH_PART.match(part)
+        if not m:
+            raise SceneError(key, value, "is not a dotted key path (e.g. geometry.levels[1].pitch)")
+        name, index = m.group(1), m.group(2)
+        last = depth == len(parts) - 1
+        if index is None:
+            if last:
+                node[name] = value
+                return
+            node = node.setdefault(name, {})
+            if not isinstance(node, dict):
+                raise SceneError(key, value, f"{name} is not a table")
+        else:
+            seq = node.get(name)
+            i = int(index) - 1
+            if not isinstance(seq, list) or not 0 <= i < len(seq):
+                n = len(seq) if isinstance(seq, list) else 0
+                raise SceneError(key, value, f"index out of range: {name} has {n} entries")
+            if last:
+                seq[i] = value
+                return
+            node = seq[i]
+
+
+def parse_override(text: str) -> tuple[str, object]:
+    """``KEY=VALUE`` from the command line: VALUE is read as a TOML value, else as a string."""
+    if "=" not in text:
+        raise SceneError("--set", text, "must be KEY=VALUE, e.g. fluid.viscosity=1e-3")
+    key, value = text.split("=", 1)
+    try:
+        parsed = tomllib.loads(f"v = {value}")["v"]
+    except tomllib.TOMLDecodeError:
+        parsed = value
+    return key.strip(), parsed
+
+
+def read_toml(path: str | Path) -> dict:
+    """The raw dict of a TOML file, with a one-line error when it cannot be read."""
+    p = Path(path)
+    if not p.is_file():
+        raise SceneError("scene", str(path), "no such file")
+    try:
+        return tomllib.loads(p.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise SceneError(str(path), "...", f"not valid TOML: {e}") from None
+
+
+def scene_from_dict(raw: dict, base: Path | None = None, source: str | None = None) -> Scene:
+    """Validate a raw scene dict (relative file names are taken from ``base``)."""
+    if "geometry" not in raw:
+        raise SceneError("geometry", None, "is required: a [geometry] table")
+    scene = _load(Scene, raw, "", base)
+    scene.source = source
+    return scene
+
+
+def load_scene(path: str | Path, overrides: list[str] | tuple = ()) -> Scene:
+    """Read, override (``KEY=VALUE`` strings) and validate a scene file."""
+    raw = read_toml(path)
+    for text in overrides:
+        set_by_path(raw, *parse_override(text))
+    return scene_from_dict(raw, Path(path).parent, str(path))

@@ -44,6 +44,11 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("-o", "--output", default="results/surface", help="output folder")
     s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene field")
+    r = sub.add_parser("run", help="solve the squeeze-out of a scene")
+    r.add_argument("scene", help="scene file (TOML)")
+    r.add_argument("-o", "--output", default="results/run", help="output folder")
+    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene field, e.g. fluid.viscosity=1e-3")
     return p
 
 
@@ -73,6 +78,11 @@ def _run(args, petsc_args: list[str]) -> None:
         from .surface_report import surface_command
 
         surface_command(scene, Path(args.output))
+    elif args.command == "run":
+        scene = load_scene(args.scene, args.set)
+        from .run import run_command
+
+        run_command(scene, Path(args.output), petsc_args)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -92,3 +92,11 @@ def test_override_by_dotted_path_reaches_nested_levels():
     assert s.fluid.viscosity == 1e-3
     with pytest.raises(SceneError, match="index out of range"):
         set_by_path(raw, "geometry.levels[3].pitch", 1.0)
+
+
+def test_scene_reference_doc_is_current():
+    from conftest import ROOT
+    from treadsim.scene import reference_markdown
+
+    assert (ROOT / "docs" / "scene.md").read_text() == reference_markdown(), \
+        "regenerate: python -m treadsim.scene > docs/scene.md"

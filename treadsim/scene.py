@@ -51,7 +51,7 @@ class Level:
     channel_width: float = _f("length", lo=0, doc="channel width, m")
     channel_depth: float = _f("length", 1e-3, lo=0, doc="channel depth, m")
     treatment: str = _f("choice", "resolved", choices=TREATMENTS,
-                        doc="absent | drained | resolved | homogenized")
+                        doc="how the level enters the model (DESIGN.md s. 2)")
     pitch_y: float | None = _f("length", None, lo=0,
                                doc="grid only: pitch along y, m (default: pitch)")
 
@@ -60,7 +60,7 @@ class Level:
 class Geometry:
     """The pad: its kind and sizes (m). Which fields a kind uses is in ``GEOMETRY_FIELDS``."""
 
-    kind: str = _f("choice", choices=GEOMETRY_KINDS, doc=" | ".join(GEOMETRY_KINDS))
+    kind: str = _f("choice", choices=GEOMETRY_KINDS, doc="shape of the pad")
     length: float | None = _f("length", None, lo=0, doc="along x (flow direction), m; "
                               "for blocks the length of each block")
     width: float | None = _f("length", None, lo=0, doc="along y, m")
@@ -111,7 +111,7 @@ SURFACE_MODELS = ("smooth", "exponential", "self-affine", "spectrum", "profiles"
 class Surface:
     """Roughness of one surface (``second`` adds a second surface's spectrum)."""
 
-    model: str = _f("choice", "smooth", choices=SURFACE_MODELS, doc=" | ".join(SURFACE_MODELS))
+    model: str = _f("choice", "smooth", choices=SURFACE_MODELS, doc="roughness model")
     beta: float | None = _f("dimensionless", None, lo=0, doc="exponential: p_cont = beta E* "
                             "exp(-u/u0)")
     u0: float | None = _f("length", None, lo=0, doc="exponential: decay length, m")
@@ -193,7 +193,7 @@ class Scene:
     time: Time = _f("section:Time", Time)
     effects: Effects = _f("section:Effects", Effects)
     numerics: Numerics = _f("section:Numerics", Numerics)
-    source: str | None = field(default=None, metadata={"kind": "internal"})
+    source: str | None = field(default=None, metadata={"kind": "internal", "doc": ""})
 
     def to_dict(self) -> dict:
         """The resolved scene, all numbers SI (for summary.json)."""
@@ -433,3 +433,44 @@ def load_scene(path: str | Path, overrides: list[str] | tuple = ()) -> Scene:
     for text in overrides:
         set_by_path(raw, *parse_override(text))
     return scene_from_dict(raw, Path(path).parent, str(path))
+
+
+# --- the scene reference (docs/scene.md is generated from the declarations above) ------------
+
+def reference_markdown() -> str:
+    """The scene-file reference: every table, field, kind, range and default."""
+    lines = ["# Scene file reference", "",
+             "Generated from `treadsim/scene.py` by `python -m treadsim.scene > docs/scene.md`.",
+             "Numbers are SI; strings with a unit (`\"25 mm\"`, `\"0.16 MPa\"`) are accepted.", ""]
+    tables = [("geometry", Geometry), ("geometry.levels", Level), ("rubber", Rubber),
+              ("surface", Surface), ("fluid", Fluid), ("load", Load), ("time", Time),
+              ("effects", Effects), ("numerics", Numerics)]
+    for name, cls in tables:
+        lines += [f"## [{'[' + name + ']' if name == 'geometry.levels' else name}]", "",
+                  "| field | kind | allowed | default | meaning |", "|---|---|---|---|---|"]
+        for f in dataclasses.fields(cls):
+            m = f.metadata
+            if m["kind"] == "internal":
+                continue
+            allowed = ", ".join(m["choices"]) if m.get("choices") else _range_text(m)
+            if m.get("required"):
+                default = "required"
+            elif f.default_factory is not dataclasses.MISSING:
+                default = repr(f.default_factory())
+            else:
+                default = repr(f.default)
+            if default.startswith("<") or default == "None" or f.name == "second":
+                default = "-"
+            lines.append(f"| `{f.name}` | {m['kind']} | {allowed} | {default} | {m['doc']} |")
+        lines.append("")
+    lines += ["Which geometry fields each kind takes (required; optional):", ""]
+    lines += [f"- `{k}`: {', '.join(sorted(r))}; {', '.join(sorted(o)) or '-'}"
+              for k, (r, o) in GEOMETRY_FIELDS.items()]
+    lines += ["", "Which surface fields each model takes (required; optional):", ""]
+    lines += [f"- `{k}`: {', '.join(sorted(r))}; {', '.join(sorted(o)) or '-'}"
+              for k, (r, o) in SURFACE_FIELDS.items()]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    print(reference_markdown(), end="")

@@ -1,0 +1,173 @@
+"""The closures of the film equation for one scene: p_cont(u), A/A0(u) and phi_p(u).
+
+This module is what a solver calls (DESIGN.md s. 2 and 3): ``closures_for_scene(scene)`` resolves
+the ``auto`` choices of ``[effects]`` from the surface model and returns a ``Closures`` whose
+methods take the mean separation ``u`` (m, numpy arrays) and return SI values. The physics lives
+elsewhere: ``roughness`` (spectra), ``contact`` (Persson theory), ``flowfactor`` (Patir-Cheng,
+Bruggeman) and ``tables`` (the cached, interpolated form used at Newton speed).
+
+Resolution of ``auto``: smooth -> contact none, flow factor none; exponential -> contact
+exponential, flow factor none; self-affine, spectrum, profiles -> persson and bruggeman.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import SceneError
+
+SPECTRAL_MODELS = ("self-affine", "spectrum", "profiles")
+
+
+class Closures:
+    """Closures as functions of the mean separation ``u`` (m), vectorised over numpy arrays.
+
+    Attributes:
+        contact_choice: ``none`` | ``exponential`` | ``persson``.
+        flow_factor_choice: ``none`` | ``patir-cheng`` | ``bruggeman``.
+        has_area: whether ``contact_area_ratio`` is defined (Persson theory only).
+    """
+
+    def __init__(self, contact_choice: str, flow_factor_choice: str, *, contact, flow,
+                 info: dict):
+        self.contact_choice = contact_choice
+        self.flow_factor_choice = flow_factor_choice
+        self._contact, self._flow, self._info = contact, flow, info
+        self.has_area = hasattr(contact, "area")
+
+    def contact_pressure(self, u):
+        """Asperity contact pressure p_cont(u), Pa."""
+        return self._contact.pressure(np.asarray(u, dtype=float))
+
+    def contact_pressure_derivative(self, u):
+        """d p_cont / du, Pa/m (<= 0)."""
+        return self._contact.pressure_derivative(np.asarray(u, dtype=float))
+
+    def contact_area_ratio(self, u):
+        """Relative contact area A/A0(u), or None when the contact model has no area."""
+        return self._contact.area(np.asarray(u, dtype=float)) if self.has_area else None
+
+    def flow_factor(self, u):
+        """Pressure flow factor phi_p(u), dimensionless (1 for a smooth film)."""
+        return self._flow.value(np.asarray(u, dtype=float))
+
+    def flow_factor_derivative(self, u):
+        """d phi_p / du, 1/m."""
+        return self._flow.derivative(np.asarray(u, dtype=float))
+
+    def describe(self) -> dict:
+        """Choices and the numbers behind them, for summary.json (SI)."""
+        return {"contact": self.contact_choice, "flow_factor": self.flow_factor_choice,
+                "has_area": self.has_area, **self._info}
+
+
+class NoContact:
+    """p_cont = 0: the surfaces never touch (smooth)."""
+
+    def pressure(self, u):
+        return np.zeros_like(u)
+
+    def pressure_derivative(self, u):
+        return np.zeros_like(u)
+
+
+class ExponentialContact:
+    """Eq. (8) of the seed paper: p_cont = beta E* exp(-u/u0), Pa (no contact area)."""
+
+    def __init__(self, beta: float, u0: float, effective_modulus: float):
+        self.beta, self.u0, self.effective_modulus = beta, u0, effective_modulus
+
+    def pressure(self, u):
+        return self.beta * self.effective_modulus * np.exp(-u / self.u0)
+
+    def pressure_derivative(self, u):
+        return -self.pressure(u) / self.u0
+
+
+class UnitFlowFactor:
+    """phi_p = 1: plain Reynolds flow in a film of thickness u."""
+
+    def value(self, u):
+        return np.ones_like(u)
+
+    def derivative(self, u):
+        return np.zeros_like(u)
+
+
+def _resolve(choice: str, auto: str, field: str, allowed: dict, model: str) -> str:
+    """The effective choice; a forced choice the surface model cannot serve is a SceneError."""
+    resolved = auto if choice == "auto" else choice
+    if resolved not in allowed[model]:
+        raise SceneError(field, choice, f"needs {_NEEDS[resolved]}; surface.model = {model!r} "
+                         f"allows " + ", ".join(allowed[model]))
+    return resolved
+
+
+_NEEDS = {
+    "exponential": "a rough surface (exponential, self-affine, spectrum or profiles)",
+    "persson": "a roughness spectrum (self-affine, spectrum or profiles)",
+    "patir-cheng": "an rms roughness (self-affine, spectrum or profiles)",
+    "bruggeman": "a roughness spectrum (self-affine, spectrum or profiles)",
+    "none": "",
+}
+_CONTACT_ALLOWED = {"smooth": ("none",), "exponential": ("none", "exponential")} | {
+    m: ("none", "exponential", "persson") for m in SPECTRAL_MODELS}
+_FLOW_ALLOWED = {"smooth": ("none",), "exponential": ("none",)} | {
+    m: ("none", "patir-cheng", "bruggeman") for m in SPECTRAL_MODELS}
+
+
+def resolve_choices(scene) -> tuple[str, str]:
+    """(contact, flow factor) choices of a scene, ``auto`` resolved from ``surface.model``."""
+    model = scene.surface.model
+    spectral = model in SPECTRAL_MODELS
+    contact_auto = "persson" if spectral else ("exponential" if model == "exponential" else "none")
+    contact = _resolve(scene.effects.contact, contact_auto, "effects.contact",
+                       _CONTACT_ALLOWED, model)
+    flow = _resolve(scene.effects.flow_factor, "bruggeman" if spectral else "none",
+                    "effects.flow_factor", _FLOW_ALLOWED, model)
+    return contact, flow
+
+
+def closures_for_scene(scene) -> Closures:
+    """The closures a scene calls for (``auto`` resolved; see the module docstring).
+
+    Raises:
+        SceneError: a forced ``effects.contact`` or ``effects.flow_factor`` that the surface
+            model cannot serve, or an invalid spectrum / profile file.
+    """
+    contact_choice, flow_choice = resolve_choices(scene)
+    e_star = scene.rubber.effective_modulus
+    info: dict = {"effective_modulus_pa": e_star}
+    if scene.surface.model not in SPECTRAL_MODELS:
+        if contact_choice == "exponential":
+            contact = ExponentialContact(scene.surface.beta, scene.surface.u0, e_star)
+            info |= {"beta": scene.surface.beta, "u0_m": scene.surface.u0}
+        else:
+            contact = NoContact()
+        return Closures(contact_choice, flow_choice, contact=contact, flow=UnitFlowFactor(),
+                        info=info)
+
+    from .flowfactor import PatirCheng
+    from .roughness import spectrum_for_surface
+    from .tables import closure_table
+
+    spectrum = spectrum_for_surface(scene.surface)
+    info |= {"rms_height_m": spectrum.rms_height, "rms_slope": spectrum.rms_slope}
+    table = None
+    if contact_choice == "persson" or flow_choice == "bruggeman" or contact_choice == "exponential":
+        table = closure_table(spectrum, e_star, scene.numerics.table_points)
+        info |= table.describe()
+    if contact_choice == "persson":
+        contact = table.contact()
+    elif contact_choice == "exponential":
+        contact = ExponentialContact(table.beta_fitted, table.u0_fitted_m, e_star)
+        info |= {"beta": table.beta_fitted, "u0_m": table.u0_fitted_m}
+    else:
+        contact = NoContact()
+    if flow_choice == "bruggeman":
+        flow = table.flow_factor()
+    elif flow_choice == "patir-cheng":
+        flow = PatirCheng(spectrum.rms_height)
+    else:
+        flow = UnitFlowFactor()
+    return Closures(contact_choice, flow_choice, contact=contact, flow=flow, info=info)

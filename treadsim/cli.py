@@ -49,6 +49,11 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("-o", "--output", default="results/run", help="output folder")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene field, e.g. fluid.viscosity=1e-3")
+    st = sub.add_parser("study", help="run a parameter sweep (spread over ranks under mpiexec)")
+    st.add_argument("study", help="study file (TOML)")
+    st.add_argument("-o", "--output", default="results/study", help="output folder")
+    st.add_argument("--resume", action="store_true",
+                    help="finish a stopped study: skip finished cases, redo unfinished ones")
     return p
 
 
@@ -83,6 +88,10 @@ def _run(args, petsc_args: list[str]) -> None:
         from .run import run_command
 
         run_command(scene, Path(args.output), petsc_args)
+    elif args.command == "study":
+        from .study import study_command
+
+        study_command(args.study, Path(args.output), args.resume, petsc_args)
 
 
 def main(argv: list[str] | None = None) -> int:

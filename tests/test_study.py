@@ -1,0 +1,90 @@
+"""Study files: expansion of sweeps, and one-line errors before any case runs."""
+
+import math
+
+import pytest
+
+from conftest import SCENES, run_cli
+from treadsim.errors import SceneError
+from treadsim.study import load_study
+
+
+def _write(tmp_path, text, name="study.toml"):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+BASE = f'base = "{SCENES / "grooves3.toml"}"\n'
+
+
+def test_grid_of_two_axes_and_log_range(tmp_path):
+    s = load_study(_write(tmp_path, BASE + """
+[[sweep]]
+key = "fluid.viscosity"
+values = { log = [1e-3, 1.0, 4] }
+[[sweep]]
+key = "geometry.levels[2].channel_width"
+values = ["0.2 mm", "0.4 mm"]
+"""))
+    assert len(s.cases) == 8 and s.keys == ["fluid.viscosity", "geometry.levels[2].channel_width"]
+    visc = sorted({c.scene.fluid.viscosity for c in s.cases})
+    assert visc == pytest.approx([1e-3, 1e-2, 1e-1, 1.0], rel=1e-12)
+    widths = sorted({c.scene.geometry.levels[1].channel_width for c in s.cases})
+    assert widths == pytest.approx([2e-4, 4e-4], rel=1e-12)
+    assert len({c.case_id for c in s.cases}) == 8
+
+
+def test_zip_pairs_values_and_hierarchy_levels_drops_the_finest(tmp_path):
+    s = load_study(_write(tmp_path, BASE + """
+combine = "zip"
+[[sweep]]
+key = "hierarchy.levels"
+values = [0, 1, 2, 3]
+[[sweep]]
+key = "load.nominal_pressure"
+values = { lin = [1e5, 4e5, 4] }
+"""))
+    assert [c.values["hierarchy.levels"] for c in s.cases] == [0, 1, 2, 3]
+    for n, c in enumerate(s.cases):
+        kept = [lv.treatment != "absent" for lv in c.scene.geometry.levels]
+        assert kept == [i < n for i in range(3)]
+        assert c.scene.load.nominal_pressure == pytest.approx(1e5 * (1 + n))
+
+
+def test_invalid_value_makes_a_failed_case_not_an_error(tmp_path):
+    s = load_study(_write(tmp_path, BASE + """
+[[sweep]]
+key = "fluid.viscosity"
+values = [1e-3, -1.0]
+"""))
+    assert s.cases[0].invalid is None
+    assert s.cases[1].invalid.startswith("fluid.viscosity = -1.0: must be > 0")
+
+
+@pytest.mark.parametrize("sweep, words", [
+    ('[[sweep]]\nkey = "fluid.viscosityy"\nvalues = [1.0]', "unknown key path"),
+    ('[[sweep]]\nkey = "geometry.levels[7].pitch"\nvalues = [1.0]', "index 1..3"),
+    ('[[sweep]]\nkey = "fluid.viscosity"\nvalues = []', "empty sweep"),
+    ("sweep = []", "empty sweep"),
+    ('[[sweep]]\nkey = "fluid.viscosity"\nvalues = { log = [0, 1, 3] }', "positive"),
+    ('metrics = ["time_to_glory 3"]\n[[sweep]]\nkey = "fluid.viscosity"\nvalues = [1.0]',
+     "unknown metric"),
+])
+def test_bad_study_is_one_line_error_before_any_case(tmp_path, sweep, words):
+    path = _write(tmp_path, BASE + sweep)
+    with pytest.raises(SceneError, match=words):
+        load_study(path)
+    out = tmp_path / "out"
+    r = run_cli("study", path, "-o", out)
+    assert r.returncode == 2, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and "Traceback" not in r.stderr
+    assert words in r.stderr and not out.exists()
+
+
+def test_log_range_ends_are_exact(tmp_path):
+    s = load_study(_write(tmp_path, BASE + '[[sweep]]\nkey = "rubber.youngs_modulus"\n'
+                          'values = { log = [3e6, 3e8, 3] }'))
+    assert [c.scene.rubber.youngs_modulus for c in s.cases] == \
+        pytest.approx([3e6, 3e7, 3e8], rel=1e-12)
+    assert math.isclose(s.cases[1].values["rubber.youngs_modulus"], 3e7, rel_tol=1e-12)

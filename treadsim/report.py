@@ -1,0 +1,130 @@
+"""Plots and markdown reports of runs and studies (matplotlib, files only, no screen)."""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def plot_histories(histories: dict, path: Path, title: str = "",
+                   marks: dict | None = None) -> None:
+    """u(t) and contact(t) of one or more runs on log time, side by side, to a PNG.
+
+    Args:
+        histories: label -> dict with ``time_s``, ``separation_m`` and ``contact_fraction``
+            (or ``contact_area_ratio``) lists.
+        marks: label -> time (s) drawn as vertical dotted lines (e.g. footprint residence).
+    """
+    plt = _pyplot()
+    fig, (ax_u, ax_c) = plt.subplots(1, 2, figsize=(11, 4.2))
+    for label, h in histories.items():
+        t = h["time_s"]
+        ax_u.loglog(t, h["separation_m"], label=label)
+        area = h.get("contact_area_ratio")
+        use_area = area is not None and len(area) and not math.isnan(area[-1])
+        ax_c.semilogx(t, area if use_area else h["contact_fraction"], label=label)
+    ax_u.set(xlabel="time (s)", ylabel="mean separation u (m)")
+    ax_c.set(xlabel="time (s)", ylabel="contact area A/A0 (or load share)")
+    for ax in (ax_u, ax_c):
+        for name, t in (marks or {}).items():
+            ax.axvline(t, ls=":", color="k")
+            ax.annotate(name, (t, 0.95), xycoords=("data", "axes fraction"), rotation=90,
+                        ha="right", va="top", fontsize=8)
+        ax.grid(True, which="both", alpha=0.3)
+    if len(histories) > 1:
+        ax_c.legend(fontsize=7, loc="best")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _numeric(values) -> bool:
+    return all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in values)
+
+
+def study_report(study, outdir: Path) -> None:
+    """``histories.png``, one ``metric_<column>.png`` per metric and ``report.md``."""
+    from .study import read_timeseries
+
+    with open(outdir / "results.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    by_id = {c.case_id: c for c in study.cases}
+    histories = {}
+    for r in rows:
+        series = outdir / "cases" / r["case_id"] / "timeseries.csv"
+        case = by_id.get(r["case_id"])
+        if r["status"] == "done" and series.is_file() and case is not None:
+            label = ", ".join(f"{k.split('.')[-1]}={_fmt(v)}" for k, v in case.values.items())
+            histories[label] = read_timeseries(series, case.scene.load.nominal_pressure)
+    if histories:
+        plot_histories(histories, outdir / "histories.png", study.title)
+    plt = _pyplot()
+    for m in study.metrics:
+        for key in study.keys:
+            pts = [(by_id[r["case_id"]].values[key], float(r[m.column])) for r in rows
+                   if r["status"] == "done" and r.get(m.column) not in ("", None)
+                   and r["case_id"] in by_id]
+            if not pts or not _numeric([p[0] for p in pts]):
+                continue
+            fig, ax = plt.subplots(figsize=(5.5, 4))
+            others = [k for k in study.keys if k != key]
+            groups = {}
+            for r in rows:
+                c = by_id.get(r["case_id"])
+                if c is None or r["status"] != "done" or r.get(m.column) in ("", None):
+                    continue
+                g = ", ".join(f"{k.split('.')[-1]}={_fmt(c.values[k])}" for k in others)
+                groups.setdefault(g, []).append((c.values[key], float(r[m.column])))
+            for g, p in groups.items():
+                p.sort()
+                ax.plot([x for x, _ in p], [y for _, y in p], "o-", label=g or None)
+            xs = [p[0] for p in pts]
+            if min(xs) > 0 and max(xs) / min(xs) > 50:
+                ax.set_xscale("log")
+            ys = [p[1] for p in pts]
+            if min(ys) > 0 and max(ys) / min(ys) > 50:
+                ax.set_yscale("log")
+            ax.set(xlabel=key, ylabel=m.column, title=study.title)
+            ax.grid(True, which="both", alpha=0.3)
+            if any(groups):
+                ax.legend(fontsize=7)
+            fig.tight_layout()
+            fig.savefig(outdir / f"metric_{m.column}_vs_{key.replace('.', '_')}.png", dpi=110)
+            plt.close(fig)
+    cols = ["case_id", *study.keys, *[m.column for m in study.metrics], "status", "wall_time_s"]
+    lines = [f"# {study.title}", "", f"Study file: `{study.path}`; {len(rows)} of "
+             f"{len(study.cases)} cases finished, "
+             f"{sum(r['status'] == 'done' for r in rows)} done, "
+             f"{sum(r['status'] == 'failed' for r in rows)} failed.", "",
+             "| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+    for r in rows:
+        lines.append("| " + " | ".join(_fmt(r.get(c, "")) for c in cols) + " |")
+    failed = [r for r in rows if r["status"] == "failed"]
+    if failed:
+        lines += ["", "Failed cases:", ""] + [f"- `{r['case_id']}`: {r['reason']}" for r in failed]
+    lines += ["", "Plots: `histories.png` (every case), `metric_*.png` (each metric against "
+              "each swept value)."]
+    (outdir / "report.md").write_text("\n".join(lines) + "\n")
+
+
+def _fmt(v) -> str:
+    if isinstance(v, str):
+        try:
+            v = float(v)
+        except ValueError:
+            return v
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return str(v)

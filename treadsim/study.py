@@ -1,0 +1,440 @@
+"""Study files and the study driver: sweeps of scene parameters run as one MPI batch.
+
+A study file (TOML) names a base scene (``base = "scenes/block1.toml"`` or an inline
+``[base]`` table), ``[[sweep]]`` axes (``key`` = a dotted scene path or ``hierarchy.levels``,
+``values`` = a list or ``{lin = [a, b, n]}`` / ``{log = [a, b, n]}``), ``combine`` = grid | zip,
+``ranks_per_case`` and ``metrics``. Output (DESIGN.md s. 6): ``DIR/results.csv``, one row per
+case, rewritten atomically after every finished case; ``DIR/cases/<id>/`` with each run's
+output and its ``result.json`` (written last: a case is finished exactly when it exists).
+
+Under ``mpiexec -n N`` the ranks form N / ranks_per_case groups; each group takes the next
+unclaimed case from a shared MPI counter as soon as it is free. This module plans and
+dispatches; the physics is in ``treadsim.run``.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from .errors import SceneError, UserError
+from .scene import _SECTIONS, Scene, read_toml, scene_from_dict, set_by_path
+from .units import to_si
+
+STUDY_KEYS = {"base", "sweep", "combine", "ranks_per_case", "metrics", "title"}
+METRICS = {
+    # name: (argument dimension or None, column suffix)
+    "time_to_contact": ("dimensionless", "s"),
+    "time_to_separation": ("length", "s"),
+    "separation_at": ("time", "m"),
+    "contact_area_at": ("time", ""),
+    "contact_fraction_at": ("time", ""),
+    "final_separation": (None, "m"),
+    "final_contact": (None, ""),
+}
+DEFAULT_METRICS = ["time_to_contact 0.5", "time_to_contact 0.9", "final_separation",
+                   "final_contact"]
+
+
+@dataclass(frozen=True)
+class Metric:
+    """One quantity collected from every case, e.g. ``time_to_contact 0.9``."""
+
+    name: str
+    argument: float | None
+    text: str
+
+    @property
+    def column(self) -> str:
+        arg = "" if self.argument is None else "_" + self.text.split(None, 1)[1].replace(" ", "")
+        suffix = METRICS[self.name][1]
+        return f"{self.name}{arg}" + (f"_{suffix}" if suffix else "")
+
+
+@dataclass
+class Case:
+    """One scene of the sweep: its swept values, its id and its raw scene (or why invalid)."""
+
+    values: dict
+    raw: dict
+    scene: Scene | None
+    case_id: str
+    invalid: str | None = None
+
+
+@dataclass
+class Study:
+    path: Path
+    title: str
+    keys: list
+    cases: list
+    ranks_per_case: int
+    metrics: list
+
+
+def _parse_metric(text) -> Metric:
+    if not isinstance(text, str) or not text.split():
+        raise SceneError("metrics", text, "must be strings like 'time_to_contact 0.9'")
+    name, _, arg = text.strip().partition(" ")
+    if name not in METRICS:
+        raise SceneError("metrics", text, "unknown metric; allowed: " + ", ".join(METRICS))
+    dim = METRICS[name][0]
+    if (dim is None) != (not arg.strip()):
+        raise SceneError("metrics", text, f"{name} takes {'no argument' if dim is None else 'one ' + dim}")
+    value = None
+    if dim is not None:
+        try:
+            value = to_si(_number_or_text(arg.strip()), dim)
+        except ValueError as e:
+            raise SceneError("metrics", text, str(e)) from None
+        if name == "time_to_contact" and not 0 < value <= 1:
+            raise SceneError("metrics", text, "the contact fraction must be in (0, 1]")
+    return Metric(name, value, text.strip())
+
+
+def _number_or_text(s: str):
+    try:
+        return float(s)
+    except ValueError:
+        return s
+
+
+def _axis_values(i, axis) -> list:
+    where = f"sweep[{i}].values"
+    v = axis.get("values")
+    if isinstance(v, list):
+        values = v
+    elif isinstance(v, dict) and len(v) == 1 and next(iter(v)) in ("lin", "log"):
+        kind, spec = next(iter(v.items()))
+        if not (isinstance(spec, list) and len(spec) == 3 and isinstance(spec[2], int)
+                and all(isinstance(x, (int, float)) for x in spec[:2])):
+            raise SceneError(where, v, f"{kind} needs [first, last, count] (numbers, SI)")
+        a, b, n = spec
+        if kind == "log" and (a <= 0 or b <= 0):
+            raise SceneError(where, v, "log ranges need positive ends")
+        if n < 1:
+            raise SceneError(where, v, "count must be >= 1")
+        if kind == "lin":
+            values = [a + (b - a) * k / max(n - 1, 1) for k in range(n)]
+        else:
+            values = [math.exp(math.log(a) + (math.log(b) - math.log(a)) * k / max(n - 1, 1))
+                      for k in range(n)]
+    else:
+        raise SceneError(where, v, "must be a list or {lin = [a, b, n]} / {log = [a, b, n]}")
+    if not values:
+        raise SceneError(where, v, "empty sweep: give at least one value")
+    return values
+
+
+def _check_key_path(key: str, base: dict) -> None:
+    """Raise when ``key`` names no field of the scene model (values are checked per case)."""
+    if key == "hierarchy.levels":
+        if not base.get("geometry", {}).get("levels"):
+            raise SceneError("sweep.key", key, "the base scene's geometry has no levels")
+        return
+    cls, node = Scene, base
+    parts = key.split(".")
+    for depth, part in enumerate(parts):
+        name, _, index = part.partition("[")
+        fields = {f.name: f for f in dataclasses.fields(cls)}
+        if name not in fields or fields[name].metadata.get("kind") == "internal":
+            raise SceneError("sweep.key", key, f"unknown key path: {name!r} is not a field of "
+                             f"{cls.__name__.lower()} ({', '.join(fields)})")
+        kind = fields[name].metadata["kind"]
+        node = node.get(name, {}) if isinstance(node, dict) else {}
+        if kind.startswith("sections:"):
+            count = len(node) if isinstance(node, list) else 0
+            if not index or not index.rstrip("]").isdigit() or not 1 <= int(index[:-1]) <= count:
+                raise SceneError("sweep.key", key, f"{name} needs an index 1..{count}, "
+                                 f"e.g. {name}[1]")
+            cls, node = _SECTIONS[kind[9:]], node[int(index[:-1]) - 1]
+        elif kind.startswith("section:"):
+            cls = _SECTIONS.get(kind[8:])
+        elif depth != len(parts) - 1:
+            raise SceneError("sweep.key", key, f"{name} is a value, not a table")
+
+
+def _apply(raw: dict, key: str, value) -> None:
+    if key == "hierarchy.levels":
+        levels = raw["geometry"]["levels"]
+        if not isinstance(value, int) or isinstance(value, bool) or not 0 <= value <= len(levels):
+            raise SceneError("hierarchy.levels", value, f"must be an integer 0..{len(levels)}")
+        for lv in levels[value:]:
+            lv["treatment"] = "absent"
+    else:
+        set_by_path(raw, key, value)
+
+
+def case_id(raw: dict, scene: Scene | None) -> str:
+    """12 hex digits of the SHA-256 of the resolved scene (the raw one when invalid)."""
+    data = scene.to_dict() if scene is not None else raw
+    text = json.dumps(data, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def load_study(path: str | Path) -> Study:
+    """Read and check a study file and expand its cases (nothing runs, nothing is written)."""
+    path = Path(path)
+    raw = read_toml(path)
+    for k in raw:
+        if k not in STUDY_KEYS:
+            raise SceneError(k, raw[k], "unknown study key; allowed: " + ", ".join(sorted(STUDY_KEYS)))
+    base_spec = raw.get("base")
+    if isinstance(base_spec, str):
+        base_path = (path.parent / base_spec)
+        base, base_dir = read_toml(base_path), base_path.parent
+    elif isinstance(base_spec, dict):
+        base, base_dir = base_spec, path.parent
+    else:
+        raise SceneError("base", base_spec, "must be a scene file name or an inline [base] table")
+    scene_from_dict(json.loads(json.dumps(base)), base_dir)  # the base itself must be valid
+    axes = raw.get("sweep", [])
+    if not isinstance(axes, list) or not axes:
+        raise SceneError("sweep", axes, "empty sweep: give at least one [[sweep]] axis")
+    keys, value_lists = [], []
+    for i, axis in enumerate(axes, 1):
+        if not isinstance(axis, dict) or set(axis) - {"key", "values"} or "key" not in axis:
+            raise SceneError(f"sweep[{i}]", axis, "must be a table with key and values")
+        _check_key_path(axis["key"], base)
+        keys.append(axis["key"])
+        value_lists.append(_axis_values(i, axis))
+    if len(set(keys)) != len(keys):
+        raise SceneError("sweep.key", keys, "each key may be swept once")
+    combine = raw.get("combine", "grid")
+    if combine == "grid":
+        combos = list(itertools.product(*value_lists))
+    elif combine == "zip":
+        if len({len(v) for v in value_lists}) != 1:
+            raise SceneError("combine", combine, "zip needs axes of equal length "
+                             f"({', '.join(str(len(v)) for v in value_lists)})")
+        combos = list(zip(*value_lists))
+    else:
+        raise SceneError("combine", combine, "must be grid or zip")
+    rpc = raw.get("ranks_per_case", 1)
+    if isinstance(rpc, bool) or not isinstance(rpc, int) or rpc < 1:
+        raise SceneError("ranks_per_case", rpc, "must be an integer >= 1")
+    metrics = [_parse_metric(m) for m in raw.get("metrics", DEFAULT_METRICS)]
+    cases = []
+    for combo in combos:
+        case_raw = json.loads(json.dumps(base))
+        values = dict(zip(keys, combo))
+        scene, invalid = None, None
+        try:
+            for k, v in values.items():
+                _apply(case_raw, k, v)
+            for m in metrics:
+                if m.name == "time_to_separation":
+                    case_raw.setdefault("time", {}).setdefault("milestones", []).append(m.argument)
+            scene = scene_from_dict(case_raw, base_dir)
+        except UserError as e:
+            invalid = str(e)
+        cases.append(Case(values, case_raw, scene, case_id(case_raw, scene), invalid))
+    ids = [c.case_id for c in cases]
+    if len(set(ids)) != len(ids):
+        raise SceneError("sweep", keys, "two cases resolve to the same scene (a value repeats)")
+    return Study(path, raw.get("title", path.stem), keys, cases, rpc, metrics)
+
+
+# --- metrics of a finished case ----------------------------------------------------------------
+
+def _interp_log_time(times, values, t):
+    """Value at time t by linear interpolation in log t (None outside the run)."""
+    import numpy as np
+
+    times, values = np.asarray(times, float), np.asarray(values, float)
+    if len(times) == 0 or t < times[0] or t > times[-1]:
+        return None
+    return float(np.interp(math.log(t), np.log(times), values))
+
+
+def collect_metrics(metrics: list, summary: dict, series: dict) -> dict:
+    """Metric column -> value from a case's ``summary.json`` and ``timeseries.csv`` columns."""
+    out = {}
+    ms = summary.get("milestones", {})
+    for m in metrics:
+        if m.name == "time_to_contact":
+            table = ms.get("contact_fraction_of_final", {})
+            v = _lookup(table, m.argument)
+        elif m.name == "time_to_separation":
+            v = _lookup(ms.get("separation", {}), m.argument)
+        elif m.name == "separation_at":
+            v = _interp_log_time(series["time_s"], series["separation_m"], m.argument)
+        elif m.name == "contact_area_at":
+            v = _interp_log_time(series["time_s"], series["contact_area_ratio"], m.argument)
+        elif m.name == "contact_fraction_at":
+            v = _interp_log_time(series["time_s"], series["contact_fraction"], m.argument)
+        elif m.name == "final_separation":
+            v = summary.get("final", {}).get("separation_m")
+        else:
+            v = summary.get("final", {}).get("contact_area_ratio")
+        out[m.column] = v
+    return out
+
+
+def _lookup(table: dict, x: float):
+    """Value of a milestone table whose keys are numbers written as strings."""
+    for k, v in table.items():
+        if math.isclose(float(k), x, rel_tol=1e-9):
+            return v
+    return None
+
+
+def read_timeseries(path: Path, nominal_pressure: float) -> dict:
+    """Columns of a ``timeseries.csv`` as lists of floats, plus ``contact_fraction``: the
+    contact (A/A0 where the surface gives an area, else the load share p_cont / p0) over its
+    final value (DESIGN.md s. 6)."""
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    cols = {k: [float(r[k]) if r[k] not in ("", "nan") else math.nan for r in rows]
+            for k in (rows[0] if rows else {})}
+    area = cols.get("contact_area_ratio", [])
+    contact = area if area and not math.isnan(area[-1]) else \
+        [p / nominal_pressure for p in cols.get("contact_pressure_pa", [])]
+    final = contact[-1] if contact else math.nan
+    cols["contact_fraction"] = [c / final if final > 0 else math.nan for c in contact]
+    return cols
+
+
+# --- results.csv ------------------------------------------------------------------------------
+
+def _write_results(study: Study, outdir: Path) -> None:
+    """Rewrite results.csv from every finished case's result.json, atomically, under a lock."""
+    import fcntl
+
+    with open(outdir / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        columns = ["case_id", *study.keys, *[m.column for m in study.metrics], "status",
+                   "reason", "wall_time_s"]
+        rows = []
+        for case in study.cases:
+            result = outdir / "cases" / case.case_id / "result.json"
+            if result.is_file():
+                rows.append(json.loads(result.read_text()))
+        tmp = outdir / f".results.csv.{os.getpid()}"
+        with open(tmp, "w", newline="") as fh:
+            w = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
+            w.writeheader()
+            for r in rows:
+                w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in columns})
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, outdir / "results.csv")
+
+
+def _finish_case(study: Study, case: Case, outdir: Path, status: str, reason: str,
+                 metrics: dict, wall: float) -> None:
+    row = {"case_id": case.case_id, **case.values, **metrics, "status": status,
+           "reason": reason, "wall_time_s": round(wall, 3)}
+    folder = outdir / "cases" / case.case_id
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / ".result.json.tmp"
+    tmp.write_text(json.dumps(row, indent=1, default=str))
+    os.replace(tmp, folder / "result.json")
+    _write_results(study, outdir)
+
+
+def is_finished(outdir: Path, case: Case) -> bool:
+    return (outdir / "cases" / case.case_id / "result.json").is_file()
+
+
+# --- the driver -------------------------------------------------------------------------------
+
+def _run_case(study: Study, case: Case, outdir: Path, comm, petsc_args) -> None:
+    """Run one case on ``comm`` and record it; a failure is recorded, not raised."""
+    from .run import run_scene
+
+    t0 = time.perf_counter()
+    folder = outdir / "cases" / case.case_id
+    metrics = {m.column: None for m in study.metrics}
+    if case.invalid:
+        status, reason = "failed", case.invalid
+    else:
+        try:
+            summary = run_scene(case.scene, folder, comm, petsc_args, progress=False)
+            series = read_timeseries(folder / "timeseries.csv", case.scene.load.nominal_pressure)
+            metrics = collect_metrics(study.metrics, summary, series)
+            status, reason = "done", ""
+        except UserError as e:
+            status, reason = "failed", str(e)
+        except Exception as e:  # noqa: BLE001 - a crashed case is recorded, the study goes on
+            status, reason = "failed", f"{type(e).__name__}: {str(e).splitlines()[0] if str(e) else ''}"
+    if comm.rank == 0:
+        _finish_case(study, case, outdir, status, reason, metrics, time.perf_counter() - t0)
+
+
+def run_study(study: Study, outdir: Path, resume: bool, petsc_args=()) -> None:
+    """Run every unfinished case of ``study`` into ``outdir`` over MPI.COMM_WORLD."""
+    from .fem import MPI
+
+    world = MPI.COMM_WORLD
+    rpc = study.ranks_per_case
+    if world.size % rpc:
+        raise SceneError("ranks_per_case", rpc, f"must divide the number of ranks ({world.size})")
+    results = outdir / "results.csv"
+    if world.rank == 0 and not resume and results.exists():
+        error = f"{outdir} holds a study already: pass --resume to finish it, or another -o"
+    else:
+        error = None
+    error = world.bcast(error, root=0)
+    if error:
+        raise UserError(error)
+    if world.rank == 0:
+        (outdir / "cases").mkdir(parents=True, exist_ok=True)
+        (outdir / "study.json").write_text(json.dumps(
+            {"study": str(study.path), "keys": study.keys, "cases": [
+                {"case_id": c.case_id, **c.values} for c in study.cases]}, indent=1, default=str))
+    world.Barrier()
+    todo = [c for c in study.cases if not is_finished(outdir, c)]
+    todo = world.bcast(todo if world.rank == 0 else None, root=0)
+    group = world.Split(world.rank // rpc, world.rank)
+    leader = group.rank == 0
+    # a counter on rank 0 that every group leader increments to claim the next case
+    counter = MPI.Win.Allocate(8 if world.rank == 0 else 0, 8, comm=world)
+    if world.rank == 0:
+        import numpy as np
+
+        np.frombuffer(counter.tomemory(), dtype="i8")[0] = 0
+    world.Barrier()
+    import numpy as np
+
+    one, got = np.array([1], dtype="i8"), np.zeros(1, dtype="i8")
+    done_here = 0
+    while True:
+        if leader:
+            counter.Lock(0)
+            counter.Fetch_and_op(one, got, 0, 0, MPI.SUM)
+            counter.Unlock(0)
+        index = group.bcast(int(got[0]) if leader else None, root=0)
+        if index >= len(todo):
+            break
+        case = todo[index]
+        _run_case(study, case, outdir, group, petsc_args)
+        done_here += 1
+        if leader:
+            status = json.loads((outdir / "cases" / case.case_id / "result.json").read_text())
+            print(f"[{index + 1}/{len(todo)}, group {world.rank // rpc}] case {case.case_id} {status['status']} in "
+                  f"{status['wall_time_s']:.1f} s: "
+                  + ", ".join(f"{k}={v}" for k, v in case.values.items()), flush=True)
+    world.Barrier()
+    counter.Free()
+    group.Free()
+    if world.rank == 0:
+        _write_results(study, outdir)
+        from .report import study_report
+
+        study_report(study, outdir)
+        print(f"study results: {results}  report: {outdir / 'report.md'}", flush=True)
+
+
+def study_command(path: str, outdir: Path, resume: bool, petsc_args=()) -> None:
+    """``treadsim study STUDY -o DIR [--resume]``."""
+    study = load_study(path)
+    run_study(study, outdir, resume, petsc_args)

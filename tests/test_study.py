@@ -88,3 +88,15 @@ def test_log_range_ends_are_exact(tmp_path):
     assert [c.scene.rubber.youngs_modulus for c in s.cases] == \
         pytest.approx([3e6, 3e7, 3e8], rel=1e-12)
     assert math.isclose(s.cases[1].values["rubber.youngs_modulus"], 3e7, rel_tol=1e-12)
+
+
+def test_whole_tables_swept_under_labels(tmp_path):
+    s = load_study(_write(tmp_path, BASE + """
+[[sweep]]
+key = "surface"
+labels = ["smooth pair", "rough"]
+values = [{ model = "exponential", beta = 0.5, u0 = "0.1 um" },
+          { model = "exponential", beta = 0.3, u0 = "20 um" }]
+"""))
+    assert [c.values["surface"] for c in s.cases] == ["smooth pair", "rough"]
+    assert [c.scene.surface.u0 for c in s.cases] == pytest.approx([1e-7, 2e-5])

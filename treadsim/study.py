@@ -2,7 +2,8 @@
 
 A study file (TOML) names a base scene (``base = "scenes/block1.toml"`` or an inline
 ``[base]`` table), ``[[sweep]]`` axes (``key`` = a dotted scene path or ``hierarchy.levels``,
-``values`` = a list or ``{lin = [a, b, n]}`` / ``{log = [a, b, n]}``), ``combine`` = grid | zip,
+``values`` = a list or ``{lin = [a, b, n]}`` / ``{log = [a, b, n]}``, optional ``labels`` to
+name the values, e.g. whole ``surface`` tables), ``combine`` = grid | zip,
 ``ranks_per_case`` and ``metrics``. Output (DESIGN.md s. 6): ``DIR/results.csv``, one row per
 case, rewritten atomically after every finished case; ``DIR/cases/<id>/`` with each run's
 output and its ``result.json`` (written last: a case is finished exactly when it exists).
@@ -57,6 +58,14 @@ class Metric:
         arg = "" if self.argument is None else "_" + self.text.split(None, 1)[1].replace(" ", "")
         suffix = METRICS[self.name][1]
         return f"{self.name}{arg}" + (f"_{suffix}" if suffix else "")
+
+
+@dataclass(frozen=True)
+class Labelled:
+    """A swept value shown by a name (e.g. a whole ``surface`` table called ``"glass"``)."""
+
+    label: str
+    value: object
 
 
 @dataclass
@@ -201,11 +210,21 @@ def load_study(path: str | Path) -> Study:
         raise SceneError("sweep", axes, "empty sweep: give at least one [[sweep]] axis")
     keys, value_lists = [], []
     for i, axis in enumerate(axes, 1):
-        if not isinstance(axis, dict) or set(axis) - {"key", "values"} or "key" not in axis:
-            raise SceneError(f"sweep[{i}]", axis, "must be a table with key and values")
+        if not isinstance(axis, dict) or set(axis) - {"key", "values", "labels"} \
+                or "key" not in axis:
+            raise SceneError(f"sweep[{i}]", axis, "must be a table with key, values and "
+                             "optional labels")
         _check_key_path(axis["key"], base)
         keys.append(axis["key"])
-        value_lists.append(_axis_values(i, axis))
+        values = _axis_values(i, axis)
+        labels = axis.get("labels")
+        if labels is not None:
+            if not isinstance(labels, list) or len(labels) != len(values) or \
+                    len(set(map(str, labels))) != len(labels):
+                raise SceneError(f"sweep[{i}].labels", labels,
+                                 f"must be {len(values)} distinct names, one per value")
+            values = [Labelled(str(lb), v) for lb, v in zip(labels, values)]
+        value_lists.append(values)
     if len(set(keys)) != len(keys):
         raise SceneError("sweep.key", keys, "each key may be swept once")
     combine = raw.get("combine", "grid")
@@ -229,14 +248,15 @@ def load_study(path: str | Path) -> Study:
         scene, invalid = None, None
         try:
             for k, v in values.items():
-                _apply(case_raw, k, v)
+                _apply(case_raw, k, v.value if isinstance(v, Labelled) else v)
             for m in metrics:
                 if m.name == "time_to_separation":
                     case_raw.setdefault("time", {}).setdefault("milestones", []).append(m.argument)
             scene = scene_from_dict(case_raw, base_dir)
         except UserError as e:
             invalid = str(e)
-        cases.append(Case(values, case_raw, scene, case_id(case_raw, scene), invalid))
+        shown = {k: (v.label if isinstance(v, Labelled) else v) for k, v in values.items()}
+        cases.append(Case(shown, case_raw, scene, case_id(case_raw, scene), invalid))
     ids = [c.case_id for c in cases]
     if len(set(ids)) != len(ids):
         raise SceneError("sweep", keys, "two cases resolve to the same scene (a value repeats)")

@@ -1,0 +1,160 @@
+"""Homogenized channel levels: the effective film conductance of a periodic channel network.
+
+A level too fine to mesh enters the region that holds it as an effective conductivity tensor
+``K`` (DESIGN.md s. 2). ``K`` follows from the cell problem on one period ``Y`` of the level:
+
+    -div( k(y) (e_i + grad chi_i) ) = 0 in Y,  chi_i periodic,  K_ij = <k (e_j + grad chi_i)_i>,
+
+with ``k = k_b`` on the blocks and ``k = k_c`` in the channels. Every cell used here (parallel
+grooves, a rectangular grid, the rectangular period of a hexagonal lattice) is symmetric under
+reflection in its mid-lines, so ``K`` is diagonal and the periodic problem equals the mixed one
+solved here: ``P = 0`` and ``P = L_i`` on the two faces normal to ``e_i``, no flux on the others,
+``K_ii = (flux through the face) / (face length)``. ``K`` is returned in units of ``k_b``, as a
+function of the contrast ``r = k_c / k_b`` only.
+
+Closed form for parallel grooves of area fraction ``f = w / pitch`` (a layered medium): across
+the grooves the harmonic mean ``1 / ((1 - f) + f / r)``, along them the arithmetic mean
+``(1 - f) + f r``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from treadsim.fem import MPI, PETSc, dolfinx
+
+CELL_KINDS = ("grooves", "grid", "hexagons")
+
+
+def grooves_closed_form(fraction: float, contrast: float) -> tuple[float, float]:
+    """``(K_across, K_along) / k_b`` of parallel grooves of area fraction ``fraction``."""
+    return 1.0 / ((1.0 - fraction) + fraction / contrast), (1.0 - fraction) + fraction * contrast
+
+
+def _cell_model(kind: str, pitch: float, width: float, size: float):
+    """gmsh model of one period: surfaces tagged 1 (blocks) and 2 (channels); returns (Lx, Ly)."""
+    import gmsh
+
+    occ = gmsh.model.occ
+    if kind == "grooves":
+        lx, ly = pitch, pitch
+        cell = occ.addRectangle(0, 0, 0, lx, ly)
+        chan = [occ.addRectangle((lx - width) / 2, 0, 0, width, ly)]
+    elif kind == "grid":
+        lx, ly = pitch, pitch
+        cell = occ.addRectangle(0, 0, 0, lx, ly)
+        chan = [occ.addRectangle((lx - width) / 2, 0, 0, width, ly),
+                occ.addRectangle(0, (ly - width) / 2, 0, lx, width)]
+    elif kind == "hexagons":
+        # hexagonal cells (flat sides up) at centre distance `pitch`: period pitch x sqrt(3) pitch
+        lx, ly = pitch, pitch * math.sqrt(3.0)
+        r = (pitch - width) / math.sqrt(3.0)  # circumradius of a cell (flat-to-flat pitch - w)
+        cell = occ.addRectangle(0, 0, 0, lx, ly)
+        hexes = []
+        for cx, cy in [(lx / 2, ly / 2), (0, 0), (lx, 0), (0, ly), (lx, ly)]:
+            pts = [occ.addPoint(cx + r * math.cos(math.pi / 6 + k * math.pi / 3),
+                                cy + r * math.sin(math.pi / 6 + k * math.pi / 3), 0)
+                   for k in range(6)]
+            lines = [occ.addLine(pts[k], pts[(k + 1) % 6]) for k in range(6)]
+            hexes.append(occ.addPlaneSurface([occ.addCurveLoop(lines)]))
+        blocks, _ = occ.intersect([(2, h) for h in hexes], [(2, cell)], removeObject=True,
+                                  removeTool=False)
+        cut, _ = occ.cut([(2, cell)], blocks, removeObject=True, removeTool=False)
+        occ.synchronize()
+        gmsh.model.addPhysicalGroup(2, [t for _, t in blocks], 1)
+        gmsh.model.addPhysicalGroup(2, [t for _, t in cut], 2)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+        return lx, ly
+    else:
+        raise ValueError(f"cell kind must be one of {CELL_KINDS}")
+    out, _ = occ.fragment([(2, cell)], [(2, c) for c in chan])
+    occ.synchronize()
+    in_channel = []
+    for dim, tag in out:
+        x, y, _ = occ.getCenterOfMass(dim, tag)
+        near_x = abs(x - lx / 2) < width / 2 + 1e-12 * lx
+        near_y = kind == "grid" and abs(y - ly / 2) < width / 2 + 1e-12 * ly
+        in_channel.append(near_x or near_y)
+    gmsh.model.addPhysicalGroup(2, [t for (_, t), c in zip(out, in_channel) if not c], 1)
+    gmsh.model.addPhysicalGroup(2, [t for (_, t), c in zip(out, in_channel) if c], 2)
+    gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+    return lx, ly
+
+
+class CellProblem:
+    """The cell problem of one channel level, meshed once, solved for any contrast.
+
+    Args:
+        kind: ``grooves`` (channels along y), ``grid`` (both directions) or ``hexagons``.
+        pitch: period of the level (cell centre distance for hexagons), m.
+        width: channel width, m.
+        elements_across_channel: mesh resolution of the narrowest feature.
+    """
+
+    def __init__(self, kind: str, pitch: float, width: float, elements_across_channel: int = 4):
+        import gmsh
+        import ufl
+
+        if not 0 < width < pitch:
+            raise ValueError("channel width must be in (0, pitch)")
+        self.kind, self.pitch, self.width = kind, pitch, width
+        size = min(width / elements_across_channel, pitch / 20)
+        initialized = gmsh.isInitialized()
+        if not initialized:
+            gmsh.initialize(interruptible=False)
+        gmsh.option.setNumber("General.Terminal", 0)
+        gmsh.model.add(f"cell_{kind}")
+        try:
+            self.lx, self.ly = _cell_model(kind, pitch, width, size)
+            gmsh.model.mesh.generate(2)
+            data = dolfinx.io.gmsh.model_to_mesh(gmsh.model, MPI.COMM_SELF, 0, gdim=2)
+        finally:
+            gmsh.model.remove()
+            if not initialized:
+                gmsh.finalize()
+        mesh, cell_tags = data.mesh, data.cell_tags
+        self.mesh = mesh
+        V = dolfinx.fem.functionspace(mesh, ("Lagrange", 1))
+        Q = dolfinx.fem.functionspace(mesh, ("DG", 0))
+        self.k = dolfinx.fem.Function(Q)
+        self._channel_cells = cell_tags.find(2)
+        dx = ufl.Measure("dx", domain=mesh, subdomain_data=cell_tags)
+        self.channel_fraction = dolfinx.fem.assemble_scalar(dolfinx.fem.form(
+            1.0 * dx(2))) / (self.lx * self.ly)
+        P, q = ufl.TrialFunction(V), ufl.TestFunction(V)
+        self._V, self._P, self._q, self._dx = V, P, q, dx
+        fdim = mesh.topology.dim - 1
+        mesh.topology.create_connectivity(fdim, mesh.topology.dim)
+        self._faces = {}
+        for axis, length in ((0, self.lx), (1, self.ly)):
+            lo = dolfinx.mesh.locate_entities_boundary(
+                mesh, fdim, lambda x, a=axis: np.isclose(x[a], 0.0, atol=1e-9 * length))
+            hi = dolfinx.mesh.locate_entities_boundary(
+                mesh, fdim, lambda x, a=axis, L=length: np.isclose(x[a], L, atol=1e-9 * L))
+            self._faces[axis] = (lo, hi, length)
+
+    def solve(self, contrast: float) -> tuple[float, float]:
+        """``(K_xx, K_yy) / k_b`` for ``k_c / k_b = contrast``."""
+        import ufl
+
+        self.k.x.array[:] = 1.0
+        self.k.x.array[self._channel_cells] = contrast
+        fdim = self.mesh.topology.dim - 1
+        result = []
+        for axis in (0, 1):
+            lo, hi, length = self._faces[axis]
+            bcs = [dolfinx.fem.dirichletbc(PETSc.ScalarType(v), dolfinx.fem.locate_dofs_topological(
+                self._V, fdim, f), self._V) for v, f in ((0.0, lo), (length, hi))]
+            a = self.k * ufl.inner(ufl.grad(self._P), ufl.grad(self._q)) * self._dx
+            zero = dolfinx.fem.Constant(self.mesh, PETSc.ScalarType(0.0))
+            problem = dolfinx.fem.petsc.LinearProblem(
+                a, zero * self._q * self._dx, bcs=bcs, petsc_options_prefix=f"treadsim_cell{axis}_",
+                petsc_options={"ksp_type": "preonly", "pc_type": "lu",
+                               "pc_factor_mat_solver_type": "mumps"})
+            P = problem.solve()
+            # mean flux in direction e_axis over the cell = K_ii * (gradient 1)
+            flux = dolfinx.fem.assemble_scalar(dolfinx.fem.form(self.k * P.dx(axis) * self._dx))
+            result.append(flux / (self.lx * self.ly))
+        return result[0], result[1]

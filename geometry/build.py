@@ -1,0 +1,71 @@
+"""``build_pad``: a scene's pad meshed by gmsh on rank 0 and distributed as a ``PadMesh``."""
+
+from __future__ import annotations
+
+import time
+from contextlib import contextmanager
+
+import gmsh
+import numpy as np
+
+from ..fem import MPI, dolfinx
+from ..scene import Geometry, Numerics
+from .model import Model, build_model, gmsh_session, mesh_model
+from .pad import PadMesh
+from .sizing import plan_pad
+
+
+@contextmanager
+def pad_session(g: Geometry, numerics: Numerics, comm=MPI.COMM_WORLD):
+    """Build and mesh the pad and yield ``(PadMesh, Model or None)`` while the gmsh model still
+    exists on rank 0 (for export; ``Model`` is None on other ranks). Every rank plans the pad
+    first, so a SceneError (misfit, budget) is raised on all ranks before gmsh starts."""
+    plan_pad(g, numerics)
+    rank0 = comm.rank == 0
+    with gmsh_session() if rank0 else _nothing():
+        model, facts = None, None
+        if rank0:
+            model = build_model(g, numerics)
+            mesh_time = mesh_model()
+            facts = (model.groups, model.depth, model.build_time_s, mesh_time,
+                     model.plan.estimate, model.plan.smallest_feature)
+        groups, depth, build_time, mesh_time, estimate, smallest = comm.bcast(facts, root=0)
+        start = time.perf_counter()
+        data = dolfinx.io.gmsh.model_to_mesh(gmsh.model if rank0 else None, comm, 0, gdim=2)
+        distribute_time = time.perf_counter() - start
+        mesh = data.mesh
+        data.cell_tags.name, data.facet_tags.name = "cell_tags", "facet_tags"
+        block_tag = groups.get("blocks")
+        info = {"element_count": mesh.topology.index_map(2).size_global,
+                "estimated_elements": estimate, "smallest_feature_m": smallest,
+                "build_time_s": build_time, "mesh_time_s": mesh_time,
+                "distribute_time_s": distribute_time}
+        pad = PadMesh(mesh, data.cell_tags, data.facet_tags, groups, depth,
+                      tagged_area(mesh, data.cell_tags, block_tag), info)
+        yield pad, model
+
+
+def build_pad(g: Geometry, numerics: Numerics, comm=MPI.COMM_WORLD) -> PadMesh:
+    """The scene's pad meshed (gmsh on rank 0) and distributed over ``comm``.
+
+    Raises SceneError when the layout does not fit or the estimate exceeds
+    ``numerics.element_budget``, before anything is meshed.
+    """
+    with pad_session(g, numerics, comm) as (pad, _):
+        return pad
+
+
+def tagged_area(mesh, cell_tags, tag: int | None) -> float:
+    """Area (m^2) of the cells with ``tag``, summed over all ranks (0 for None)."""
+    if tag is None:
+        return 0.0
+    import ufl
+
+    dx = ufl.Measure("dx", domain=mesh, subdomain_data=cell_tags)
+    form = dolfinx.fem.form(dolfinx.fem.Constant(mesh, np.float64(1.0)) * dx(tag))
+    return mesh.comm.allreduce(dolfinx.fem.assemble_scalar(form), op=MPI.SUM)
+
+
+@contextmanager
+def _nothing():
+    yield None

@@ -1,0 +1,93 @@
+"""``treadsim mesh``: build a scene's pad and write it as .msh, XDMF, .vtu and PNG.
+
+Files in the output folder: ``pad.msh`` (gmsh, physical names), ``pad.xdmf`` (dolfinx mesh with
+``cell_tags`` and ``facet_tags``), ``pad.vtu`` (meshio, ``cell_tags`` as cell data), ``pad.png``
+(tags in colour, legend, scale bar) and always ``pad.json`` (group names -> tags, depths, block
+area, build facts). gmsh runs and files are written on rank 0 only (XDMF collectively).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import gmsh
+import numpy as np
+
+from ..fem import MPI, dolfinx
+from .build import pad_session
+from .plot import plot_pad
+
+
+def mesh_arrays() -> tuple[np.ndarray, dict, dict]:
+    """From the meshed gmsh model: node coordinates (m, shape (n, 2)), triangles per cell
+    group name and line segments per facet group name (node indices)."""
+    tags, coords, _ = gmsh.model.mesh.getNodes()
+    index = np.zeros(int(tags.max()) + 1, dtype=np.int64)
+    index[tags.astype(np.int64)] = np.arange(len(tags))
+    xy = coords.reshape(-1, 3)[:, :2]
+    cells, facets = {}, {}
+    for dim, tag in gmsh.model.getPhysicalGroups():
+        name = gmsh.model.getPhysicalName(dim, tag)
+        etype, nodes_per = (2, 3) if dim == 2 else (1, 2)
+        parts = []
+        for entity in gmsh.model.getEntitiesForPhysicalGroup(dim, tag):
+            _, nodes = gmsh.model.mesh.getElementsByType(etype, entity)
+            parts.append(index[nodes.astype(np.int64)].reshape(-1, nodes_per))
+        (cells if dim == 2 else facets)[name] = (tag, np.concatenate(parts))
+    return xy, cells, facets
+
+
+def write_vtu(path: Path, xy: np.ndarray, cells: dict) -> None:
+    """Triangles with their physical tag as cell data ``cell_tags`` (meshio)."""
+    import meshio
+
+    tri = np.concatenate([t for _, t in cells.values()])
+    tag = np.concatenate([np.full(len(t), g, dtype=np.int32) for g, t in cells.values()])
+    used, inverse = np.unique(tri, return_inverse=True)
+    points = np.column_stack([xy[used], np.zeros(len(used))])
+    meshio.write(str(path), meshio.Mesh(points, [("triangle", inverse.reshape(-1, 3))],
+                                        cell_data={"cell_tags": [tag]}))
+
+
+def write_xdmf(path: Path, pad) -> None:
+    """The dolfinx mesh with its cell and facet tags (collective)."""
+    mesh = pad.mesh
+    mesh.topology.create_connectivity(mesh.topology.dim - 1, mesh.topology.dim)
+    with dolfinx.io.XDMFFile(mesh.comm, str(path), "w") as f:
+        f.write_mesh(mesh)
+        f.write_meshtags(pad.cell_tags, mesh.geometry)
+        f.write_meshtags(pad.facet_tags, mesh.geometry)
+
+
+def mesh_command(scene, outdir: Path, formats: list[str]) -> None:
+    """Build the scene's pad and write the requested formats (msh, xdmf, vtu, png) to
+    ``outdir``, created only once the pad has been planned and meshed."""
+    comm = MPI.COMM_WORLD
+    rank0 = comm.rank == 0
+    with pad_session(scene.geometry, scene.numerics, comm) as (pad, model):
+        if rank0:
+            outdir.mkdir(parents=True, exist_ok=True)
+        comm.barrier()
+        if "xdmf" in formats:
+            write_xdmf(outdir / "pad.xdmf", pad)
+        if not rank0:
+            return
+        info = pad.info
+        if "msh" in formats:
+            gmsh.write(str(outdir / "pad.msh"))
+        if "vtu" in formats or "png" in formats:
+            xy, cells, facets = mesh_arrays()
+            if "vtu" in formats:
+                write_vtu(outdir / "pad.vtu", xy, cells)
+            if "png" in formats:
+                title = (f"{scene.geometry.kind}: {info['element_count']} triangles, "
+                         f"smallest feature {info['smallest_feature_m']:.3g} m")
+                plot_pad(outdir / "pad.png", xy, cells, facets, title)
+        (outdir / "pad.json").write_text(json.dumps(
+            {"groups": pad.groups, "depth_m": {str(k): v for k, v in pad.depth.items()},
+             "block_area_m2": pad.block_area, "info": info, "mpi_ranks": comm.size}, indent=2))
+        print(f"treadsim mesh: {info['element_count']} elements (estimated "
+              f"{info['estimated_elements']}), smallest feature {info['smallest_feature_m']:.3g} m,"
+              f" build {info['build_time_s']:.2f} s, mesh {info['mesh_time_s']:.2f} s")
+        print(f"treadsim mesh: wrote {', '.join(formats)} to {outdir}/")

@@ -213,13 +213,15 @@ def hexpad_layout(g: Geometry, max_faces: int) -> Layout:
         else:
             loops = [rim, chain[::-1]]
         faces.append(Face(loops, 1, hole=drained, convex=False))
-    on_line = [{k for (k, i), s in clip.sides.items() if s == 0 and i == li}
-               for li in range(len(planes))]
+    def on(key, plane) -> bool:
+        (nx, ny), c = plane
+        x, y = points[key]
+        return abs(nx * x + ny * y - c) <= clip.snap
 
     def outer_name(a, b):
         if (a, b) in arcs:
             return "rim"
-        return "symmetry" if any(a in s and b in s for s in on_line) else "rim"
+        return "symmetry" if any(on(a, pl) and on(b, pl) for pl in planes) else "rim"
 
     layout = Layout(points, faces, arcs, outer_name, {1: w},
                     {} if drained else {1: lv.channel_depth})

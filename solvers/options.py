@@ -10,11 +10,13 @@ DEFAULTS = {
     "snes_linesearch_type": "basic",
     "snes_rtol": 1e-10,
     "snes_atol": 1e-12,
-    "snes_stol": 0.0,
+    "snes_stol": 1e-12,
     "snes_max_it": 25,
     "ksp_type": "preonly",
     "pc_type": "lu",
     "pc_factor_mat_solver_type": "mumps",
+    "mat_mumps_icntl_14": 200,  # workspace: the real dof's dense row and column defeat
+    #                             MUMPS's estimate (INFOG(1) = -9 without it)
     "ksp_error_if_not_converged": True,
 }
 """Newton on the scaled coupled system with one MUMPS LU per iteration (DESIGN.md s. 7)."""

@@ -9,7 +9,8 @@ Time is log time ``tau = ln t``; the caller gives the BDF weights of ``du/dtau``
 Unknowns are scaled: ``P = p / p0`` (Lagrange P1/P2) and ``U = u / u_s`` (a real space, one
 global dof), with ``u_s`` the separation at the start of the step. The film rows are
 multiplied by ``t / (u_s A_blocks)`` and the force row divided by ``F_N``, so every residual
-entry is dimensionless (a relative rate per unit log time and a load fraction). The closures
+entry is dimensionless; the film rows are also multiplied by ``1 / a0`` (about the step), so
+they are a relative change of u over the step and round-off does not grow as steps shrink. The closures
 enter through their value and derivative at the current Newton iterate (exact Jacobian).
 This module does not step in time (see ``stepping`` and ``integrate``).
 """
@@ -77,7 +78,7 @@ class RigidFilm:
 
         self.depth = self._depth_field()
         c = lambda v=0.0: dolfinx.fem.Constant(mesh, PETSc.ScalarType(v))  # noqa: E731
-        self.t, self.u_s, self.a0, self.hist = c(1.0), c(1.0), c(1.0), c(-1.0)
+        self.t, self.h, self.u_s, self.hist = c(1.0), c(1.0), c(1.0), c(-1.0)
         self.u_star, self.phi, self.dphi, self.pc, self.dpc = c(1.0), c(1.0), c(), c(), c()
 
         dx = ufl.Measure("dx", domain=mesh, subdomain_data=pad.cell_tags)
@@ -92,8 +93,9 @@ class RigidFilm:
         pc = self.pc + self.dpc * (u - self.u_star)
         k = (u + self.depth) ** 3 * phi / (12.0 * self.eta)
         inv_ab = 1.0 / self.block_area
-        film = ((self.a0 * self.U + self.hist) * q
-                + self.t * self.p0 / self.u_s * k * ufl.inner(ufl.grad(self.P), ufl.grad(q))
+        film = ((self.U + self.hist) * q
+                + self.h * self.t * self.p0 / self.u_s * k
+                * ufl.inner(ufl.grad(self.P), ufl.grad(q))
                 ) * inv_ab * dx
         force = (self.P * inv_ab + (pc / self.p0 - 1.0) / self.area) * r * dx
         self.forms = [film, force]
@@ -112,8 +114,9 @@ class RigidFilm:
         bc = dolfinx.fem.dirichletbc(PETSc.ScalarType(0.0), self.drain_dofs, self.V)
         prefix = f"treadsim_rigid{next(_PREFIXES)}_"
         self.problem = NonlinearProblem(self.forms, [self.P, self.U], bcs=[bc], kind="mpi",
-                                        petsc_options_prefix=prefix,
-                                        petsc_options=petsc_options)
+                                        petsc_options_prefix=prefix)
+        self._options = _PrefixedOptions(prefix, petsc_options)
+        self.problem.solver.setFromOptions()
         ctx = {"u": [self.P, self.U], "residual": self.problem.F, "jacobian": self.problem.J,
                "bcs": [bc]}
         if (blocks := self.problem.b.getAttr("_blocks")) is not None:
@@ -183,8 +186,8 @@ class RigidFilm:
         """
         self.t.value = t
         self.u_s.value = u_scale
-        self.a0.value = a0
-        self.hist.value = history / u_scale
+        self.h.value = h = 1.0 / a0
+        self.hist.value = history * h / u_scale
         self.U.x.array[:] = u_guess / u_scale
         snes = self.problem.solver
         try:
@@ -192,6 +195,7 @@ class RigidFilm:
             reason = snes.getConvergedReason()
         except PETSc.Error:
             reason = -100
+        self._options.clear()  # read by now, the factorisation's included
         iters = snes.getIterationNumber()
         ksp_its = snes.getLinearSolveIterations()
         res = snes.getFunctionNorm()
@@ -223,7 +227,7 @@ class RigidFilm:
         vec.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         local = float(np.sum(vec.array_r[self._owned_drains]))
         total = self.comm.allreduce(local, op=MPI.SUM)
-        return -total * self.block_area * self.u_s.value / self.t.value
+        return -total * self.block_area * self.u_s.value / (self.t.value * self.h.value)
 
     def fluid_volume(self, u: float) -> float:
         """Fluid in the film and the resolved channels, int (u + d) dA, m^3."""
@@ -234,3 +238,20 @@ class RigidFilm:
         p = dolfinx.fem.Function(self.V, name="pressure")
         p.x.array[:] = self.p0 * self.P.x.array
         return p
+
+
+class _PrefixedOptions:
+    """Options in the PETSc database under ``prefix`` until ``clear`` (after the first solve,
+    when the LU factorisation has read its own)."""
+
+    def __init__(self, prefix: str, options: dict):
+        self.prefix, self.keys = prefix, list(options)
+        db = PETSc.Options()
+        for key, value in options.items():
+            db[prefix + key] = value
+
+    def clear(self) -> None:
+        db = PETSc.Options()
+        for key in self.keys:
+            db.delValue(self.prefix + key)
+        self.keys = []

@@ -25,13 +25,13 @@ key = "fluid.viscosity"
 values = { log = [1e-3, 1.0, 4] }
 [[sweep]]
 key = "geometry.levels[2].channel_width"
-values = ["0.2 mm", "0.4 mm"]
+values = ["0.3 mm", "0.4 mm"]
 """))
     assert len(s.cases) == 8 and s.keys == ["fluid.viscosity", "geometry.levels[2].channel_width"]
     visc = sorted({c.scene.fluid.viscosity for c in s.cases})
     assert visc == pytest.approx([1e-3, 1e-2, 1e-1, 1.0], rel=1e-12)
     widths = sorted({c.scene.geometry.levels[1].channel_width for c in s.cases})
-    assert widths == pytest.approx([2e-4, 4e-4], rel=1e-12)
+    assert widths == pytest.approx([3e-4, 4e-4], rel=1e-12)
     assert len({c.case_id for c in s.cases}) == 8
 
 

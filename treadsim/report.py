@@ -69,7 +69,7 @@ def study_report(study, outdir: Path) -> None:
             label = ", ".join(f"{k.split('.')[-1]}={_fmt(v)}" for k, v in case.values.items())
             histories[label] = read_timeseries(series, case.scene.load.nominal_pressure)
     if histories:
-        plot_histories(histories, outdir / "histories.png", study.title)
+        plot_histories(histories, outdir / "histories.png", study.title, study.marks)
     plt = _pyplot()
     for m in study.metrics:
         for key in study.keys:

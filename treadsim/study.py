@@ -30,7 +30,7 @@ from .errors import SceneError, UserError
 from .scene import _SECTIONS, Scene, read_toml, scene_from_dict, set_by_path
 from .units import to_si
 
-STUDY_KEYS = {"base", "sweep", "combine", "ranks_per_case", "metrics", "title"}
+STUDY_KEYS = {"base", "sweep", "combine", "ranks_per_case", "metrics", "title", "marks"}
 METRICS = {
     # name: (argument dimension or None, column suffix)
     "time_to_contact": ("dimensionless", "s"),
@@ -87,6 +87,7 @@ class Study:
     cases: list
     ranks_per_case: int
     metrics: list
+    marks: dict
 
 
 def _parse_metric(text) -> Metric:
@@ -255,12 +256,33 @@ def load_study(path: str | Path) -> Study:
             scene = scene_from_dict(case_raw, base_dir)
         except UserError as e:
             invalid = str(e)
-        shown = {k: (v.label if isinstance(v, Labelled) else v) for k, v in values.items()}
+        shown = {k: (v.label if isinstance(v, Labelled) else _resolved(scene, k, v))
+                 for k, v in values.items()}
         cases.append(Case(shown, case_raw, scene, case_id(case_raw, scene), invalid))
     ids = [c.case_id for c in cases]
     if len(set(ids)) != len(ids):
         raise SceneError("sweep", keys, "two cases resolve to the same scene (a value repeats)")
-    return Study(path, raw.get("title", path.stem), keys, cases, rpc, metrics)
+    marks = raw.get("marks", {})
+    if not isinstance(marks, dict):
+        raise SceneError("marks", marks, "must be a table of label = time")
+    try:
+        marks = {str(k): to_si(v, "time") for k, v in marks.items()}
+    except ValueError as e:
+        raise SceneError("marks", raw["marks"], str(e)) from None
+    return Study(path, raw.get("title", path.stem), keys, cases, rpc, metrics, marks)
+
+
+def _resolved(scene: Scene | None, key: str, value):
+    """The SI value a swept key took in the validated scene (the raw value when invalid)."""
+    if scene is None or key == "hierarchy.levels":
+        return value
+    node = scene
+    for part in key.split("."):
+        name, _, index = part.partition("[")
+        node = getattr(node, name)
+        if index:
+            node = node[int(index[:-1]) - 1]
+    return node if isinstance(node, (int, float, str)) else value
 
 
 # --- metrics of a finished case ----------------------------------------------------------------

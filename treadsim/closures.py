@@ -154,14 +154,15 @@ def closures_for_scene(scene) -> Closures:
     spectrum = spectrum_for_surface(scene.surface)
     info |= {"rms_height_m": spectrum.rms_height, "rms_slope": spectrum.rms_slope}
     table = None
-    if contact_choice == "persson" or flow_choice == "bruggeman" or contact_choice == "exponential":
+    if contact_choice in ("persson", "exponential") or flow_choice == "bruggeman":
         table = closure_table(spectrum, e_star, scene.numerics.table_points)
         info |= table.describe()
+    if table is not None:  # eq. (8) with beta, u0 from the theory's small-pressure limit
+        info |= {"beta": table.beta, "u0_m": table.u0_m}
     if contact_choice == "persson":
         contact = table.contact()
     elif contact_choice == "exponential":
-        contact = ExponentialContact(table.beta_fitted, table.u0_fitted_m, e_star)
-        info |= {"beta": table.beta_fitted, "u0_m": table.u0_fitted_m}
+        contact = ExponentialContact(table.beta, table.u0_m, e_star)
     else:
         contact = NoContact()
     if flow_choice == "bruggeman":

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.special import erf
+from scipy.special import erf, erfinv
 
 from .contact import PerssonCurve, Moments, contact_area_ratio, separation
 from .roughness import powerlaw_integral
@@ -57,17 +57,18 @@ def bruggeman(weights: np.ndarray, u_nodes: np.ndarray, area: np.ndarray,
     a = 1/(1 - percolation); s = 0 where area >= percolation.
 
     Args:
-        weights: (n, m) probabilities of the nodes ``u_nodes`` (m), rows summing to 1 - area.
+        weights: (n, m) probabilities of the separations ``u_nodes`` (m; (m,) or (n, m)), rows
+            summing to 1 - area.
         area: (n,) contact fraction A/A0 (the delta at u = 0).
     """
     am1 = 1.0 / (1.0 - percolation) - 1.0
-    c = u_nodes[None, :] ** 3
+    c = np.broadcast_to(u_nodes, weights.shape) ** 3
 
     def residual(s):
         return area / am1 + np.sum(weights * (s[:, None] - c) / (am1 * s[:, None] + c), axis=1)
 
-    lo = np.full(area.shape, math.log(c.min() * 1e-6))
-    hi = np.full(area.shape, math.log(c.max() * 10))
+    lo = np.log(c.min(axis=1) + 1e-300) - 14.0
+    hi = np.log(c.max(axis=1)) + 3.0
     for _ in range(60):
         mid = 0.5 * (lo + hi)
         neg = residual(np.exp(mid)) < 0
@@ -78,54 +79,74 @@ def bruggeman(weights: np.ndarray, u_nodes: np.ndarray, area: np.ndarray,
 class SeparationDistribution:
     """P(u) of Persson's theory (Almqvist et al. 2011) for a ``PerssonCurve``.
 
+    The integral over magnifications is done in the contact area A itself (``area_levels``
+    intervals from A(q1)/A0 to 1, midpoint rule): the magnification zeta(A) where the apparent
+    area is A follows from A = erf(p0 / (E* sqrt(pi int_{qL}^zeta q^3 C dq))), and the
+    separation of the finer roughness, ubar(zeta, p), is interpolated (bilinear in ln zeta and
+    ln p) from ``levels`` truncated spectra.
+
     Args:
         curve: u(p) and A/A0(p) of the full spectrum.
-        levels: number of magnifications zeta (log-spaced spectrum nodes).
+        levels: number of magnifications at which ubar(zeta, p) is tabulated.
+        area_levels: number of area intervals.
         bins: number of log-spaced separation bins.
     """
 
-    def __init__(self, curve: PerssonCurve, levels: int = 40, bins: int = 240):
+    def __init__(self, curve: PerssonCurve, levels: int = 40, area_levels: int = 64,
+                 bins: int = 240):
         sp, e_star = curve.spectrum, curve.effective_modulus
-        self.curve = curve
+        self.curve, self.area_levels = curve, area_levels
         self.idx = np.unique(np.round(np.linspace(0, sp.q.size - 2, levels)).astype(int))
-        self.q = sp.q[self.idx]
-        h2_above = powerlaw_integral(sp.q, sp.q * sp.C)
-        self.h = np.sqrt(2 * math.pi * (h2_above[-1] - h2_above[self.idx]))  # finer than zeta
-        # apparent-contact area A(zeta) needs the moment up to zeta
-        self.m2 = powerlaw_integral(sp.q, sp.q**3 * sp.C)[self.idx]
-        # separations of the finer roughness, on the curve's pressure grid (levels x pressures)
-        self.p = curve.p
-        self.u_fine = np.array([separation(Moments.of(sp, i), e_star, self.p, curve.gamma)
-                                for i in self.idx])
+        self.lnq_levels = np.log(sp.q[self.idx])
+        self.lnq = np.log(sp.q)
+        self.m2 = powerlaw_integral(sp.q, sp.q**3 * sp.C)  # int_{qL}^q q'^3 C dq'
+        h2 = powerlaw_integral(sp.q, sp.q * sp.C)
+        self.h_finer = np.sqrt(np.maximum(2 * math.pi * (h2[-1] - h2), 0.0))
+        self.lnp = np.log(curve.p)
+        self.u_fine = np.array([separation(Moments.of(sp, i), e_star, curve.p, curve.gamma)
+                                for i in self.idx])  # (levels, pressures)
         h_rms = sp.rms_height
         self.edges = np.concatenate([[0.0], np.geomspace(1e-5 * h_rms,
                                                          curve.u.max() + 8 * h_rms, bins)])
         self.u_nodes = 0.5 * (self.edges[1:] + self.edges[:-1])
 
+    def _ubar(self, lnzeta: np.ndarray, lnp: np.ndarray) -> np.ndarray:
+        """Separation of the roughness finer than zeta at pressure p (bilinear), m."""
+        fz = np.interp(lnzeta, self.lnq_levels, np.arange(self.idx.size, dtype=float))
+        fp = np.clip((lnp - self.lnp[0]) / (self.lnp[1] - self.lnp[0]), 0, self.lnp.size - 1)
+        iz = np.minimum(fz.astype(int), self.idx.size - 2)
+        ip = np.minimum(fp.astype(int), self.lnp.size - 2)
+        wz, wp = fz - iz, fp - ip
+        g = self.u_fine
+        return ((1 - wz) * ((1 - wp) * g[iz, ip] + wp * g[iz, ip + 1])
+                + wz * ((1 - wp) * g[iz + 1, ip] + wp * g[iz + 1, ip + 1]))
+
     def weights(self, p0: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(weights (n, bins), contact area (n,)) of P(u) at mean pressures ``p0`` (Pa)."""
         e_star = self.curve.effective_modulus
-        with np.errstate(divide="ignore"):
-            a_zeta = np.where(self.m2[None, :] > 0,
-                              erf(p0[:, None] / (e_star * np.sqrt(math.pi * self.m2[None, :]))),
-                              1.0)
         a_end = contact_area_ratio(self.curve.spectrum, e_star, p0)
-        a_all = np.concatenate([a_zeta, a_end[:, None]], axis=1)  # (n, levels + 1)
-        loss = a_all[:, :-1] - a_all[:, 1:]  # area losing contact in each interval
-        lp = np.log(self.p)
-        p1 = p0[:, None] / np.maximum(a_zeta, 1e-300)
-        u1 = np.empty_like(p1)
-        for k in range(self.idx.size):  # separation of the finer roughness at p0 A0/A(zeta)
-            u1[:, k] = np.interp(np.log(p1[:, k]), lp, self.u_fine[k])
-        h = np.maximum(self.h, 1e-3 * self.edges[1])  # at the interval's lower magnification
+        frac = (np.arange(self.area_levels) + 0.5) / self.area_levels
+        a_mid = a_end[:, None] + (1 - a_end[:, None]) * frac[None, :]  # (n, K)
+        loss = ((1 - a_end) / self.area_levels)[:, None] * np.ones_like(a_mid)
+        m_target = (p0[:, None] / (e_star * erfinv(a_mid))) ** 2 / math.pi
+        lnzeta = np.interp(m_target, self.m2, self.lnq)
+        u1 = self._ubar(lnzeta, np.log(p0[:, None] / a_mid))
+        h = np.maximum(np.interp(lnzeta, self.lnq, self.h_finer), 1e-3 * self.edges[1])
         e = self.edges[None, None, :]
-        s2 = math.sqrt(2.0) * h[None, :, None]
+        s2 = math.sqrt(2.0) * h[..., None]
         cdf = 0.5 * (erf((e - u1[..., None]) / s2) + erf((e + u1[..., None]) / s2))
         cdf[..., -1] = 1.0  # what lies above the last edge is put in the last bin
         w = np.einsum("nk,nkj->nj", loss, np.diff(cdf, axis=2))
         return w, a_end
 
     def flow_factor(self, p0: np.ndarray, ubar: np.ndarray) -> np.ndarray:
-        """Bruggeman phi_p at mean pressures ``p0`` (Pa) with mean separations ``ubar`` (m)."""
+        """Bruggeman phi_p at mean pressures ``p0`` (Pa) with mean separations ``ubar`` (m).
+
+        The formula's P(u) does not conserve the mean (its mean falls short of ubar by about
+        u0 at light loads, by up to a quarter near percolation); the separations are scaled so
+        that int u P(u) du = ubar, the film volume of the film equation. Without this, 1 - phi_p
+        would decay like u0/ubar instead of (u0/ubar)^2 at large separations.
+        """
         w, area = self.weights(p0)
-        return bruggeman(w, self.u_nodes, area) / ubar**3
+        scale = ubar / (w @ self.u_nodes)
+        return bruggeman(w, self.u_nodes[None, :] * scale[:, None], area) / ubar**3

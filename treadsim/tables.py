@@ -6,7 +6,7 @@ polynomial in ln u with PCHIP (Fritsch-Carlson) node slopes, so it is monotone l
 its derivative is the exact derivative of what is evaluated (consistent Newton Jacobians).
 Outside: below the table ln p and ln A continue linearly in ln u (power laws, A capped at 1) and
 phi_p stays 0; above it ln p and ln A continue linearly in u (the exponential tail of eq. (8))
-and phi_p = 1 - (1 - phi_end) (u_end/u)^2.
+and 1 - phi_p decays as the power of u that matches the last node's slope.
 
 Tables are cached as .npz files in ``$TREADSIM_CACHE`` (default ``~/.cache/treadsim``), named by
 a SHA-256 of everything they are computed from, so a study never recomputes a roughness.
@@ -129,11 +129,12 @@ class TabulatedFlowFactor:
         below = np.flatnonzero(s < 0)
         val[below], der[below] = self._t.y[0], 0.0
         above = np.flatnonzero(s > self._t.n - 1)
-        if above.size:
-            xb, yb, _ = self._t.top
-            r2 = (np.exp(xb) / u[above]) ** 2
-            val[above] = 1.0 - (1.0 - yb) * r2
-            der[above] = 2 * (1.0 - yb) * r2 / u[above]
+        if above.size:  # 1 - phi = (1 - phi_end) (u_end/u)^m, m from the end slope
+            xb, yb, db = self._t.top
+            m = db / max(1.0 - yb, 1e-300)
+            rm = (np.exp(xb) / u[above]) ** m
+            val[above] = 1.0 - (1.0 - yb) * rm
+            der[above] = m * (1.0 - yb) * rm / u[above]
         return val.reshape(shape), der.reshape(shape)
 
     def value(self, u):

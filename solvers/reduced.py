@@ -21,6 +21,7 @@ import time
 
 import numpy as np
 
+from treadsim.effects import equilibrium_separation
 from treadsim.fem import MPI, PETSc, dolfinx
 
 
@@ -128,21 +129,6 @@ class ResistanceTable:
         picks = mids[np.linspace(0, len(mids) - 1, samples).round().astype(int)]
         errs = [abs(self(u)[0] / self.solve(u)[0] - 1.0) for u in picks]
         return float(max(errs))
-
-
-def equilibrium_separation(contact_pressure, p0: float) -> float | None:
-    """The separation where the asperities carry the whole load, ``p_cont(u) = p0`` (m);
-    None for a contact law that is 0 everywhere."""
-    from scipy.optimize import brentq
-
-    lo, hi = 1e-12, 1.0
-    f = lambda lu: math.log(max(float(contact_pressure(np.array([math.exp(lu)]))[0]), 1e-300)
-                            ) - math.log(p0)  # noqa: E731
-    if float(contact_pressure(np.array([lo]))[0]) <= 0.0:
-        return None
-    if f(math.log(hi)) > 0:
-        return hi
-    return math.exp(brentq(f, math.log(lo), math.log(hi), xtol=1e-12))
 
 
 def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, block_area: float,

@@ -1,0 +1,85 @@
+"""Effects: auto choices from dimensionless numbers, and the closed-form drainage numbers."""
+
+import math
+
+import pytest
+
+from treadsim.closures import closures_for_scene
+from treadsim.drainage import mean_psi_block, mean_psi_rectangle, pad_mean_psi
+from treadsim.effects import decide
+from treadsim.errors import SceneError
+from treadsim.scene import scene_from_dict
+
+ROUGH = {"model": "self-affine", "hurst": 0.8, "rms_height": "5.5 um", "rms_slope": 0.37,
+         "rolloff_wavenumber": "1e4 1/m"}
+
+
+def _scene(**sections):
+    raw = {"geometry": {"kind": "rectangle", "length": "25 mm", "width": "50 mm"}}
+    raw.update(sections)
+    return scene_from_dict(raw)
+
+
+def test_rectangle_series_matches_published_square_and_strip_values():
+    assert mean_psi_rectangle(1.0, 1.0) == pytest.approx(0.0351442, abs=1e-7)
+    assert mean_psi_rectangle(0.01, 1e3) == pytest.approx(0.01**2 / 12, rel=1e-4)
+    # closed y-sides are mirror lines: the strip's w^2/12 exactly
+    assert mean_psi_block(0.025, 0.05, {"x-", "x+"}) == pytest.approx(0.025**2 / 12, rel=1e-12)
+    # one drained side: half of a block twice as long
+    assert mean_psi_block(0.01, 1.0, {"x-", "y-", "y+"}) == \
+        pytest.approx(mean_psi_rectangle(0.02, 1.0), rel=1e-12)
+    # the paper's Block1 / Block4 ratio (DESIGN.md: 11.9)
+    ratio = mean_psi_rectangle(0.025, 0.05) / mean_psi_rectangle(0.00625, 0.05)
+    assert ratio == pytest.approx(11.9, abs=0.02)
+
+
+def test_disc_and_blocks_drainage():
+    disc = scene_from_dict({"geometry": {"kind": "disc", "radius": 0.01}})
+    assert pad_mean_psi(disc.geometry) == pytest.approx(1e-4 / 8)
+    b4 = scene_from_dict({"geometry": {"kind": "blocks", "count": 4, "length": "6.25 mm",
+                                       "width": "50 mm", "gap": "2 mm"}})
+    assert pad_mean_psi(b4.geometry) == pytest.approx(mean_psi_rectangle(0.00625, 0.05))
+
+
+def test_auto_turns_contact_and_flow_factor_off_when_smooth_on_when_rough():
+    smooth = _scene()
+    e = decide(smooth, closures_for_scene(smooth))
+    assert e["contact"]["choice"] == "none" and e["flow_factor"]["choice"] == "none"
+    rough = _scene(surface=ROUGH)
+    e = decide(rough, closures_for_scene(rough))
+    assert e["contact"]["choice"] == "persson" and e["flow_factor"]["choice"] == "bruggeman"
+    assert e["contact"]["numbers"]["roughness_scale_m"] == pytest.approx(5.5e-6, rel=1e-3)
+    assert e["contact"]["numbers"]["film_over_roughness"] < 10
+
+
+def test_auto_drops_contact_when_the_film_never_reaches_the_asperities():
+    short = _scene(surface=ROUGH, time={"end": "1 ms"}, fluid={"viscosity": "1e3 Pa*s"})
+    e = decide(short, closures_for_scene(short))
+    assert e["contact"]["choice"] == "none"
+    assert e["contact"]["numbers"]["film_over_roughness"] > 10
+    assert "never touch" in e["contact"]["reason"]
+
+
+def test_auto_block_rigid_for_stiff_thin_layer_compliant_for_soft_thick_one():
+    stiff = _scene(surface=ROUGH, rubber={"youngs_modulus": "1 GPa", "thickness": "0.1 mm"})
+    e = decide(stiff, closures_for_scene(stiff))["block"]
+    assert e["choice"] == "rigid" and e["numbers"]["deflection_over_film"] < 0.1
+    soft = _scene(surface=ROUGH, rubber={"youngs_modulus": "2 MPa", "thickness": "10 mm"})
+    e = decide(soft, closures_for_scene(soft))["block"]
+    assert e["choice"] == "compliant" and e["numbers"]["deflection_over_film"] > 0.1
+    # E_eff = E (1 + <psi>/h0^2) with Block1's <psi>
+    psi = mean_psi_rectangle(0.025, 0.05)
+    assert e["numbers"]["effective_modulus_pa"] == pytest.approx(2e6 * (1 + psi / 0.01**2))
+
+
+def test_method_follows_the_block_and_rejects_reduced_compliant():
+    s = _scene(effects={"block": "rigid"})
+    assert decide(s, closures_for_scene(s))["method"]["choice"] == "reduced"
+    s = _scene(effects={"block": "compliant"}, numerics={"method": "reduced"})
+    with pytest.raises(SceneError, match="numerics.method"):
+        decide(s, closures_for_scene(s))
+    nowhere = _scene(geometry={"kind": "rectangle", "length": 0.01, "width": 0.01,
+                               "drained_sides": []})
+    with pytest.raises(SceneError, match="nothing drains"):
+        decide(nowhere, closures_for_scene(nowhere))
+    assert math.isinf(pad_mean_psi(nowhere.geometry))

@@ -1,0 +1,84 @@
+"""Closed-form drainage numbers of a pad, without a mesh (for ``effects`` and ``plan``).
+
+The mean ``<psi>`` (m^2) of ``-Lap psi = 1`` over a block, ``psi = 0`` on its drained sides,
+sets the squeeze-out rate of a smooth rigid block, ``du/dt = -p0 u^3 / (12 eta <psi>)``
+(DESIGN.md s. 2), and the bonded layer's stiffness ``E_eff = E (1 + <psi>/h0^2)``
+(docs/model.md). A closed side is a mirror line, so a rectangle closed on one side is half of
+one twice as long drained on both, and closed on both sides along x an infinite strip.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+
+def mean_psi_rectangle(lx: float, ly: float, terms: int = 401) -> float:
+    """<psi> of an lx x ly rectangle drained on all sides (double sine series), m^2;
+    ``math.inf`` for a side length means an infinite strip."""
+    if math.isinf(lx) and math.isinf(ly):
+        return math.inf
+    if math.isinf(lx) or math.isinf(ly):
+        w = ly if math.isinf(lx) else lx
+        return w * w / 12.0
+    m = np.arange(1, 2 * terms, 2, dtype=float)[:, None]
+    n = np.arange(1, 2 * terms, 2, dtype=float)[None, :]
+    lam = math.pi**2 * (m**2 / lx**2 + n**2 / ly**2)
+    return float((64.0 / (math.pi**4 * m**2 * n**2 * lam)).sum())
+
+
+def mean_psi_block(lx: float, ly: float, drained: set) -> float:
+    """<psi> of a rectangular block with the drained sides ``drained`` (subset of x-, x+,
+    y-, y+); the other sides are mirror lines, m^2 (``inf`` when nothing drains)."""
+    def span(length, lo, hi):
+        count = (lo in drained) + (hi in drained)
+        return {2: length, 1: 2 * length, 0: math.inf}[count]
+
+    return mean_psi_rectangle(span(lx, "x-", "x+"), span(ly, "y-", "y+"))
+
+
+def _split(length: float, pitch: float, width: float) -> tuple[int, float]:
+    """(number of blocks, block length) when channels of ``width`` at ``pitch`` cut
+    ``length`` into equal blocks (docs/geometry.md's placement rule)."""
+    n = max(int(round((length + width) / pitch)), 1)
+    return n, (length - (n - 1) * width) / n
+
+
+def pad_mean_psi(geometry) -> float:
+    """<psi> (m^2) of the pad's drainage cells: the blocks between the finest drained
+    channels (resolved, homogenized and absent levels are ignored: an upper bound)."""
+    g = geometry
+    sides = set(g.drained_sides)
+    if g.kind == "disc":
+        return g.radius**2 / 8.0
+    if g.kind == "rectangle":
+        return mean_psi_block(g.length, g.width, sides)
+    if g.kind == "blocks":
+        if g.treatment != "drained" or g.count == 1:
+            total = g.count * g.length + (g.count - 1) * (g.gap or 0.0)
+            return mean_psi_block(total if g.treatment != "drained" else g.length, g.width, sides)
+        inner = sides | {"x-", "x+"}
+        return mean_psi_block(g.length, g.width, inner)
+    drained = [lv for lv in g.levels if lv.treatment == "drained"]
+    if g.kind == "hexpad":
+        if not drained:
+            return g.radius**2 / 8.0
+        return ((drained[-1].pitch - drained[-1].channel_width) / 2) ** 2 / 8.0
+    lx, ly = g.length, g.width
+    bx, by = lx, ly
+    for lv in g.levels:
+        bx = _split(bx, lv.pitch, lv.channel_width)[1]
+        if g.kind == "grid":
+            by = _split(by, lv.pitch_y or lv.pitch, lv.channel_width)[1]
+        if lv is (drained[-1] if drained else None):
+            cut = {"x-", "x+"} | ({"y-", "y+"} if g.kind == "grid" else set())
+            return mean_psi_block(bx, by, sides | cut)
+    return mean_psi_block(lx, ly, sides)
+
+
+def smooth_separation(t: float, initial: float, nominal_pressure: float, viscosity: float,
+                      mean_psi: float) -> float:
+    """Separation (m) of a smooth rigid block at time t (s): the integrated
+    ``du/dt = -p0 u^3 / (12 eta <psi>)``, i.e. eq. (10) for a strip."""
+    return (1.0 / initial**2 + nominal_pressure * t / (6.0 * viscosity * mean_psi)) ** -0.5

@@ -1,0 +1,140 @@
+"""Effects: which closures and which method a scene calls for, with the numbers and reasons.
+
+Every effect (DESIGN.md s. 3) is named by the scene or left ``auto``; ``decide(scene)`` returns
+for each its ``choice``, the dimensionless ``numbers`` behind it and the ``reason`` in words.
+This is the one place the rules live; docs/effects.md states them with their thresholds.
+Nothing here meshes or solves: the numbers are closed-form estimates (``drainage``).
+
+Rules for ``auto``:
+- contact / flow_factor: none for a smooth surface; for a rough one, on unless a smooth film
+  would still be thicker than ``FILM_OVER_ROUGHNESS`` times the roughness scale (h_rms, or u0
+  of the exponential law) at ``time.end`` (the asperities would never touch);
+- block: compliant when the layer's deflection under the fluid pressure, ``p0 h0 / E_eff``,
+  exceeds ``DEFLECTION_OVER_FILM`` times the film at which the squeeze-out ends (the
+  separation where contact carries the load, or the smooth film at ``time.end``); else rigid;
+- method: reduced (an ODE in u over a table of the pad's resistance) for a rigid block,
+  full (the transient PDE) for a compliant one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .drainage import pad_mean_psi, smooth_separation
+from .errors import SceneError
+
+FILM_OVER_ROUGHNESS = 10.0
+"""A film thicker than this many roughness scales feels no asperity (p_cont ~ e^-10)."""
+DEFLECTION_OVER_FILM = 0.1
+"""A deflection above this fraction of the final film changes the film's shape."""
+
+
+def _effect(choice, reason, **numbers) -> dict:
+    return {"choice": choice, "reason": reason,
+            "numbers": {k: (float(v) if isinstance(v, (int, float, np.floating)) else v)
+                        for k, v in numbers.items()}}
+
+
+def equilibrium_separation(contact_pressure, p0: float) -> float | None:
+    """The separation where the asperities carry the whole load, ``p_cont(u) = p0`` (m);
+    None for a contact law that is 0 everywhere."""
+    from scipy.optimize import brentq
+
+    lo, hi = 1e-12, 1.0
+    f = lambda lu: math.log(max(float(contact_pressure(np.array([math.exp(lu)]))[0]), 1e-300)
+                            ) - math.log(p0)  # noqa: E731
+    if float(contact_pressure(np.array([lo]))[0]) <= 0.0:
+        return None
+    if f(math.log(hi)) > 0:
+        return hi
+    return math.exp(brentq(f, math.log(lo), math.log(hi), xtol=1e-12))
+
+
+
+def roughness_scale(scene, closures) -> float | None:
+    """The surface's height scale (m): h_rms of a spectrum, u0 of the exponential law."""
+    if scene.surface.model == "smooth":
+        return None
+    if scene.surface.model == "exponential":
+        return scene.surface.u0
+    return closures.describe().get("rms_height_m")
+
+
+def decide(scene, closures) -> dict:
+    """Effects of ``scene`` with their choices, reasons and numbers (see module docstring).
+
+    Args:
+        scene: a validated scene.
+        closures: its ``treadsim.closures.Closures`` (their choices are the contact and flow
+            factor effects; this function checks ``auto`` against the film estimate).
+    """
+    s = scene
+    mean_psi = pad_mean_psi(s.geometry)
+    if math.isinf(mean_psi):
+        raise SceneError("geometry.drained_sides", s.geometry.drained_sides,
+                         "nothing drains: name at least one side (x-, x+, y-, y+)")
+    u_end = smooth_separation(s.time.end, s.load.initial_separation, s.load.nominal_pressure,
+                              s.fluid.viscosity, mean_psi)
+    scale = roughness_scale(s, closures)
+    effects = {}
+    for name, choice in (("contact", closures.contact_choice),
+                         ("flow_factor", closures.flow_factor_choice)):
+        given = getattr(s.effects, name)
+        numbers = {"smooth_film_at_end_m": u_end, "roughness_scale_m": scale,
+                   "drainage_mean_psi_m2": mean_psi}
+        if given != "auto":
+            effects[name] = _effect(choice, "set in the scene", **numbers)
+        elif scale is None or choice == "none":
+            effects[name] = _effect("none", f"surface.model = {s.surface.model!r}: "
+                                    + ("no asperities" if scale is None else
+                                       "no roughness spectrum for a flow factor"), **numbers)
+        elif u_end > FILM_OVER_ROUGHNESS * scale:
+            numbers["film_over_roughness"] = u_end / scale
+            effects[name] = _effect("none", f"a smooth film would still be {u_end / scale:.3g}"
+                                    f" x the roughness ({scale:.3g} m) at time.end: asperities "
+                                    f"never touch (threshold {FILM_OVER_ROUGHNESS:g})", **numbers)
+        else:
+            numbers["film_over_roughness"] = u_end / scale
+            effects[name] = _effect(choice, f"the film reaches the roughness scale "
+                                    f"({scale:.3g} m) before time.end", **numbers)
+    effects["block"] = _block(s, closures, mean_psi, u_end,
+                              effects["contact"]["choice"] != "none")
+    effects["method"] = _method(s, effects["block"]["choice"])
+    return effects
+
+
+def _block(s, closures, mean_psi, u_end, contact_on) -> dict:
+    h0, E = s.rubber.thickness, s.rubber.youngs_modulus
+    e_eff = E * (1.0 + mean_psi / h0**2)
+    deflection = s.load.nominal_pressure * h0 / e_eff
+    u_final = u_end
+    if contact_on:
+        u_eq = equilibrium_separation(closures.contact_pressure, s.load.nominal_pressure)
+        if u_eq is not None:
+            u_final = max(u_eq, u_end)
+    ratio = deflection / u_final
+    numbers = {"effective_modulus_pa": e_eff, "deflection_m": deflection,
+               "final_film_m": u_final, "deflection_over_film": ratio}
+    if s.effects.block != "auto":
+        return _effect(s.effects.block, "set in the scene", **numbers)
+    if ratio > DEFLECTION_OVER_FILM:
+        return _effect("compliant", f"the layer deflects p0 h0 / E_eff = {deflection:.3g} m, "
+                       f"{ratio:.3g} x the final film (threshold {DEFLECTION_OVER_FILM:g})",
+                       **numbers)
+    return _effect("rigid", f"the layer deflects {deflection:.3g} m, only {ratio:.3g} x the "
+                   f"final film (threshold {DEFLECTION_OVER_FILM:g})", **numbers)
+
+
+def _method(s, block: str) -> dict:
+    m = s.numerics.method
+    if m == "reduced" and block == "compliant":
+        raise SceneError("numerics.method", m, "the reduced method needs a rigid block; "
+                         "use 'full' or 'auto', or set effects.block = 'rigid'")
+    if m != "auto":
+        return _effect(m, "set in the scene")
+    if block == "rigid":
+        return _effect("reduced", "rigid block: the pressure is -(du/dt) psi_u, so a table of "
+                       "the pad's resistance and an ODE in u replace time stepping on the mesh")
+    return _effect("full", "compliant block: u is a field, the transient PDE is solved")

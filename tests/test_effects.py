@@ -22,7 +22,14 @@ def _scene(**sections):
 
 def test_rectangle_series_matches_published_square_and_strip_values():
     assert mean_psi_rectangle(1.0, 1.0) == pytest.approx(0.0351442, abs=1e-7)
-    assert mean_psi_rectangle(0.01, 1e3) == pytest.approx(0.01**2 / 12, rel=1e-4)
+    # Saint-Venant's torsion series (Timoshenko & Goodier), a <= b:
+    # <psi> = a^2/12 (1 - 192 a / (pi^5 b) sum_odd tanh(n pi b / 2a) / n^5)
+    for a, b in ((1.0, 2.0), (0.01, 0.1), (0.025, 0.05)):
+        n = range(1, 200, 2)
+        tv = a * a / 12 * (1 - 192 * a / (math.pi**5 * b) *
+                           sum(math.tanh(k * math.pi * b / (2 * a)) / k**5 for k in n))
+        assert mean_psi_rectangle(a, b) == pytest.approx(tv, rel=1e-6)
+    assert mean_psi_rectangle(0.01, math.inf) == 0.01**2 / 12
     # closed y-sides are mirror lines: the strip's w^2/12 exactly
     assert mean_psi_block(0.025, 0.05, {"x-", "x+"}) == pytest.approx(0.025**2 / 12, rel=1e-12)
     # one drained side: half of a block twice as long

@@ -38,13 +38,6 @@ def mean_psi_block(lx: float, ly: float, drained: set) -> float:
     return mean_psi_rectangle(span(lx, "x-", "x+"), span(ly, "y-", "y+"))
 
 
-def _split(length: float, pitch: float, width: float) -> tuple[int, float]:
-    """(number of blocks, block length) when channels of ``width`` at ``pitch`` cut
-    ``length`` into equal blocks (docs/geometry.md's placement rule)."""
-    n = max(int(round((length + width) / pitch)), 1)
-    return n, (length - (n - 1) * width) / n
-
-
 def pad_mean_psi(geometry) -> float:
     """<psi> (m^2) of the pad's drainage cells: the blocks between the finest drained
     channels (resolved, homogenized and absent levels are ignored: an upper bound)."""
@@ -65,12 +58,15 @@ def pad_mean_psi(geometry) -> float:
         if not drained:
             return g.radius**2 / 8.0
         return ((drained[-1].pitch - drained[-1].channel_width) / 2) ** 2 / 8.0
+    from .geometry.rectilinear import split  # the placement rule of docs/geometry.md
+
     lx, ly = g.length, g.width
     bx, by = lx, ly
-    for lv in g.levels:
-        bx = _split(bx, lv.pitch, lv.channel_width)[1]
+    for i, lv in enumerate(g.levels, 1):
+        field = f"geometry.levels[{i}].pitch"
+        bx = split(bx, lv.pitch, lv.channel_width, field, i)[1]
         if g.kind == "grid":
-            by = _split(by, lv.pitch_y or lv.pitch, lv.channel_width)[1]
+            by = split(by, lv.pitch_y or lv.pitch, lv.channel_width, field, i)[1]
         if lv is (drained[-1] if drained else None):
             cut = {"x-", "x+"} | ({"y-", "y+"} if g.kind == "grid" else set())
             return mean_psi_block(bx, by, sides | cut)

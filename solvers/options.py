@@ -15,8 +15,8 @@ DEFAULTS = {
     "ksp_type": "preonly",
     "pc_type": "lu",
     "pc_factor_mat_solver_type": "mumps",
-    "mat_mumps_icntl_14": 200,  # workspace: the real dof's dense row and column defeat
-    #                             MUMPS's estimate (INFOG(1) = -9 without it)
+    "mat_mumps_icntl_14": 1000,  # workspace %: the real dof's dense row and column (with a
+    #                              zero diagonal when smooth) defeat MUMPS's estimate
     "ksp_error_if_not_converged": True,
 }
 """Newton on the scaled coupled system with one MUMPS LU per iteration (DESIGN.md s. 7)."""

@@ -49,6 +49,11 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("-o", "--output", default="results/run", help="output folder")
     r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                    help="override a scene field, e.g. fluid.viscosity=1e-3")
+    pl = sub.add_parser("plan", help="effects, mesh, method and estimated cost, without solving")
+    pl.add_argument("scene", help="scene file (TOML)")
+    pl.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a scene field")
+
     st = sub.add_parser("study", help="run a parameter sweep (spread over ranks under mpiexec)")
     st.add_argument("study", help="study file (TOML)")
     st.add_argument("-o", "--output", default="results/study", help="output folder")
@@ -88,6 +93,10 @@ def _run(args, petsc_args: list[str]) -> None:
         from .run import run_command
 
         run_command(scene, Path(args.output), petsc_args)
+    elif args.command == "plan":
+        from .plan import plan_command
+
+        plan_command(load_scene(args.scene, args.set))
     elif args.command == "study":
         from .study import study_command
 

@@ -195,7 +195,20 @@ def one_sided_1d_spectrum(x: np.ndarray, z: np.ndarray, field: str, path: str):
     return q[1:], (np.abs(Z) ** 2 / (2 * math.pi * L))[1:]
 
 
-def abel_2d_from_1d(q: np.ndarray, C1: np.ndarray) -> np.ndarray:
+def _smoothed_loglog(lq: np.ndarray, lC: np.ndarray, half: int):
+    """(ln q, ln C, d ln C/d ln q) from local quadratic fits over 2 half + 1 nodes."""
+    if half == 0:
+        return lq, lC, np.gradient(lC, lq)
+    out_c, out_k = np.empty_like(lC), np.empty_like(lC)
+    for i in range(lq.size):
+        lo, hi = max(0, i - half), min(lq.size, i + half + 1)
+        deg = min(2, hi - lo - 1)
+        c = np.polyfit(lq[lo:hi] - lq[i], lC[lo:hi], deg)
+        out_c[i], out_k[i] = c[-1], c[-2]
+    return lq, out_c, out_k
+
+
+def abel_2d_from_1d(q: np.ndarray, C1: np.ndarray, smooth: int = 0) -> np.ndarray:
     """Isotropic 2D spectrum from the 1D one by the inverse Abel transform, m^4.
 
     For an isotropic surface C1D(q) = int C2D(sqrt(q^2 + k^2)) dk, hence (Jacobs, Junge and
@@ -205,10 +218,12 @@ def abel_2d_from_1d(q: np.ndarray, C1: np.ndarray) -> np.ndarray:
 
     C1D is read as a power law between nodes, so dC1D/dq' = k C1D/q'; substituting
     q' = q cosh t removes the singularity. Beyond the last node C1D is continued with the
-    last segment's exponent (which is why the top of the band is not reliable).
+    last segment's exponent (which is why the top of the band is not reliable). ``smooth`` > 0
+    replaces ln C1D and its slope by local quadratic fits in log-log over 2 smooth + 1 nodes
+    (measured spectra are noisy, and the inversion differentiates).
     """
-    lq, lC = np.log(q), np.log(C1)
-    slope = np.gradient(lC, lq)
+    lq, lC, slope = _smoothed_loglog(np.log(q), np.log(C1), smooth)
+    C1 = np.exp(lC)
     t = np.linspace(0.0, 1.0, 65)[1:] ** 2 * 12.0  # q' up to q cosh 12 ~ 8e4 q
     out = np.empty_like(q)
     for i, qi in enumerate(q):
@@ -229,7 +244,8 @@ def spectrum_from_profiles(paths: list[str], field: str = "surface.files",
     """Isotropic 2D spectrum from line scans (CSV x, z in m), as the seed paper does.
 
     The 1D spectra of all scans are averaged on log-spaced bins of q (from the longest scan's
-    2 pi / L to the finest Nyquist wavenumber) and turned into C2D by ``abel_2d_from_1d``.
+    2 pi / L to the finest Nyquist wavenumber), smoothed over +-1 bin, and turned into C2D by ``abel_2d_from_1d``; bins
+    where that gives C2D <= 0 (noise at the ends of the band) are dropped.
     """
     qs, cs = [], []
     for path in paths:
@@ -245,9 +261,12 @@ def spectrum_from_profiles(paths: list[str], field: str = "surface.files",
     keep = counts > 0
     qb = np.exp(np.bincount(idx, np.log(q_all), len(edges) - 1)[keep] / counts[keep])
     cb = np.bincount(idx, c_all, len(edges) - 1)[keep] / counts[keep]
+    label = paths[0] if len(paths) == 1 else f"{paths[0]} (+{len(paths) - 1} more)"
     if qb.size < MIN_POINTS or np.any(cb <= 0):
-        raise SceneError(field, paths[0], "profiles too short or flat for a spectrum")
-    return check_spectrum(qb, abel_2d_from_1d(qb, cb), field, ", ".join(paths))
+        raise SceneError(field, label, "profiles too short or flat for a spectrum")
+    c2 = abel_2d_from_1d(qb, cb, smooth=1)
+    good = c2 > 0  # noise at the ends of the band can make the inversion <= 0: dropped
+    return check_spectrum(qb[good], c2[good], field, label)
 
 
 def combined(a: Spectrum, b: Spectrum) -> Spectrum:

@@ -54,6 +54,13 @@ def _parser() -> argparse.ArgumentParser:
     pl.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a scene field")
 
+    cv = sub.add_parser("convergence", help="accuracy against wall time over a ladder of "
+                        "numerical choices")
+    cv.add_argument("scene", help="scene file (TOML)")
+    cv.add_argument("-o", "--output", default="results/convergence", help="output folder")
+    cv.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a scene field")
+
     st = sub.add_parser("study", help="run a parameter sweep (spread over ranks under mpiexec)")
     st.add_argument("study", help="study file (TOML)")
     st.add_argument("-o", "--output", default="results/study", help="output folder")
@@ -97,6 +104,11 @@ def _run(args, petsc_args: list[str]) -> None:
         from .plan import plan_command
 
         plan_command(load_scene(args.scene, args.set))
+    elif args.command == "convergence":
+        from .convergence import convergence_command
+
+        convergence_command(args.scene, load_scene(args.scene, args.set), Path(args.output),
+                            args.set)
     elif args.command == "study":
         from .study import study_command
 

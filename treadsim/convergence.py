@@ -1,0 +1,127 @@
+"""``treadsim convergence SCENE -o DIR``: what each digit of accuracy costs in time.
+
+Runs the scene over a ladder of each numerical choice (mesh size, element degree, time
+tolerance, table size, reduced against full, resolved against homogenized levels), every other
+choice held at its finest rung, and compares each run with the reference: the run with every
+choice at its finest rung. Writes ``convergence.csv`` (choice, value, wall time, error in the
+milestone times, max relative error of u(t)) and ``pareto.png`` (error against wall time,
+log-log). Each run's own output is in ``DIR/runs/<choice>=<value>/``.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+LADDER = {
+    "numerics.mesh_size": [2.0, 1.0, 0.5, 0.25],
+    "numerics.element_degree": [1, 2],
+    "numerics.time_tolerance": [1e-2, 1e-3, 1e-4, 1e-5],
+    "numerics.table_points": [10, 20, 40, 80],
+    "numerics.method": ["reduced", "full"],
+}
+"""Rungs of each choice, coarsest first; the last rung is the finest (the reference's)."""
+
+
+def _ladder(scene) -> dict:
+    ladder = dict(LADDER)
+    levels = [i for i, lv in enumerate(scene.geometry.levels, 1) if lv.treatment == "resolved"]
+    if levels:
+        k = levels[-1]
+        ladder[f"geometry.levels[{k}].treatment"] = ["homogenized", "resolved"]
+    if not any(lv.treatment == "resolved" for lv in scene.geometry.levels) and not (
+            scene.geometry.kind == "blocks" and scene.geometry.treatment == "resolved"):
+        ladder.pop("numerics.table_points")  # one Poisson solve: no table to refine
+    return ladder
+
+
+def _errors(ref: dict, run: dict) -> tuple[float, float]:
+    """(max relative error of the milestone times, max relative error of u on the
+    reference's times)."""
+    milestone = 0.0
+    for group in ("separation", "contact_fraction_of_final"):
+        for k, t_ref in ref["summary"]["milestones"].get(group, {}).items():
+            t = run["summary"]["milestones"].get(group, {}).get(k)
+            if t_ref and t:
+                milestone = max(milestone, abs(t / t_ref - 1.0))
+            elif t_ref and not t:
+                milestone = math.inf
+    t_ref, u_ref = ref["t"], ref["u"]
+    inside = (t_ref >= run["t"][0]) & (t_ref <= run["t"][-1])
+    u = np.exp(np.interp(np.log(t_ref[inside]), np.log(run["t"]), np.log(run["u"])))
+    return milestone, float(np.max(np.abs(u / u_ref[inside] - 1.0)))
+
+
+def _run(scene_path, overrides: list, outdir: Path, comm) -> dict:
+    from .run import run_scene
+    from .scene import load_scene
+    from .study import read_timeseries
+
+    scene = load_scene(scene_path, overrides)
+    t0 = time.perf_counter()
+    summary = run_scene(scene, outdir, comm, [], progress=False)
+    wall = time.perf_counter() - t0
+    series = read_timeseries(outdir / "timeseries.csv", scene.load.nominal_pressure)
+    return {"summary": summary, "wall": wall, "t": np.array(series["time_s"]),
+            "u": np.array(series["separation_m"])}
+
+
+def convergence_command(scene_path: str, scene, outdir: Path, sets: list) -> None:
+    """Run the ladder of ``scene`` (already validated) into ``outdir``."""
+    from .fem import MPI
+    from .report import _pyplot
+
+    comm = MPI.COMM_WORLD
+    ladder = _ladder(scene)
+    finest = [f"{k}={_toml(v[-1])}" for k, v in ladder.items()]
+    ref = _run(scene_path, [*sets, *finest], outdir / "runs" / "reference", comm)
+    rows = []
+    for key, rungs in ladder.items():
+        for value in rungs[:-1]:
+            overrides = [*sets, *[f for f in finest if not f.startswith(key + "=")],
+                         f"{key}={_toml(value)}"]
+            run = _run(scene_path, overrides, outdir / "runs" / f"{key}={value}", comm)
+            m_err, u_err = _errors(ref, run)
+            rows.append({"choice": key, "value": value, "wall_time_s": run["wall"],
+                         "milestone_rel_error": m_err, "u_max_rel_error": u_err})
+        rows.append({"choice": key, "value": rungs[-1], "wall_time_s": ref["wall"],
+                     "milestone_rel_error": 0.0, "u_max_rel_error": 0.0})
+    if comm.rank != 0:
+        return
+    with open(outdir / "convergence.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    (outdir / "convergence.json").write_text(json.dumps(
+        {"reference": {"wall_time_s": ref["wall"], "settings": finest}, "rows": rows},
+        indent=1, default=str))
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for key in ladder:
+        pts = [(r["wall_time_s"], max(r["u_max_rel_error"], 1e-16), r["value"])
+               for r in rows if r["choice"] == key and r["u_max_rel_error"] > 0]
+        if pts:
+            ax.loglog([p[0] for p in pts], [p[1] for p in pts], "o-", label=key)
+            for x, y, v in pts:
+                ax.annotate(str(v), (x, y), fontsize=7, xytext=(3, 3), textcoords="offset points")
+    ax.set(xlabel="wall time (s)", ylabel="max relative error of u(t)",
+           title=f"accuracy against cost: {Path(scene_path).name}")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(outdir / "pareto.png", dpi=110)
+    plt.close(fig)
+    print(f"{'choice':<36} {'value':>10} {'wall s':>8} {'milestone err':>14} {'u err':>10}")
+    for r in rows:
+        print(f"{r['choice']:<36} {str(r['value']):>10} {r['wall_time_s']:8.2f} "
+              f"{r['milestone_rel_error']:14.2e} {r['u_max_rel_error']:10.2e}")
+    print(f"convergence table: {outdir / 'convergence.csv'}  plot: {outdir / 'pareto.png'}")
+
+
+def _toml(v) -> str:
+    return f'"{v}"' if isinstance(v, str) else repr(v)

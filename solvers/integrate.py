@@ -20,6 +20,15 @@ from .stepping import (History, StepControl, bdf_coefficients, bdf_rest, error_e
                        error_order, next_step, predict)
 
 
+_ADVICE = {
+    "solve": "Newton fails even on the smallest step; check the PETSc options and look with "
+             "'-- -snes_monitor -ksp_converged_reason'",
+    "error": "the local error stays above numerics.time_tolerance; raise it",
+    "u <= 0": "the block reaches the substrate; give the surface a contact closure "
+              "(surface.model, effects.contact)",
+}
+
+
 class StepFailure(UserError):
     """No step could be taken at the smallest step size."""
 
@@ -121,9 +130,8 @@ def integrate(film, u0: float, t0: float, t_end: float, outputs: list[float],
             if h_try <= control.min_step:
                 raise StepFailure(
                     f"no time step possible at t = {math.exp(tau):.6g} s (u = {u_n:.6g} m, "
-                    f"scaled residual {res.residual:.3g}, SNES reason {res.reason}, "
-                    f"rejected for {why}): try a larger numerics.time_tolerance, a different "
-                    f"numerics.mesh_size, or '-- -snes_monitor' to see the Newton history")
+                    f"scaled residual {res.residual:.3g}, SNES reason {res.reason}, rejected "
+                    f"for {why} down to a step dt/t = {control.min_step:g}): {_ADVICE[why]}")
             h = max(h_new, control.min_step)
             continue
         rate = film.drain_outflow_rate()

@@ -2,12 +2,14 @@
 
 import numpy as np
 
-from solver_standin import exponential_closures, rectangle_pad, run_film
+from solver_cases import run_film, scene
 
 
 def test_volume_lost_equals_drain_outflow():
-    pad = rectangle_pad(10e-3, 20e-3, 8, drained=("x-", "x+", "y-"))
-    film, levels, _ = run_film(pad, exponential_closures(0.3, 2e-6, 6.7e6), t_end=1e4)
+    sc = scene({"kind": "rectangle", "length": 10e-3, "width": 20e-3,
+                "drained_sides": ["x-", "x+", "y-"]},
+               surface={"model": "exponential", "beta": 0.3, "u0": 2e-6})
+    film, levels, _ = run_film(sc)
     v0 = film.fluid_volume(levels[0].u)
     lost = np.array([v0 - film.fluid_volume(lv.u) for lv in levels[1:]])
     out = np.array([lv.outflow for lv in levels[1:]])
@@ -16,3 +18,14 @@ def test_volume_lost_equals_drain_outflow():
     rates = np.array([lv.outflow_rate for lv in levels[1:]])
     assert np.all(rates > -1e-4 * rates.max())  # fluid leaves (BDF2 may overshoot the
     #                                             rest state by less than the tolerance)
+
+
+def test_resolved_channels_keep_the_balance():
+    sc = scene({"kind": "blocks", "count": 2, "length": 4e-3, "width": 8e-3, "gap": 1e-3,
+                "channel_depth": 2e-5, "treatment": "resolved"},
+               surface={"model": "exponential", "beta": 0.3, "u0": 2e-6}, end=100.0)
+    film, levels, _ = run_film(sc)
+    v0 = film.fluid_volume(levels[0].u)
+    lost = np.array([v0 - film.fluid_volume(lv.u) for lv in levels[1:]])
+    out = np.array([lv.outflow for lv in levels[1:]])
+    assert np.max(np.abs(out / lost - 1)) < 1e-6

@@ -5,9 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from solver_standin import disc_pad, mean_psi_from_rate, rectangle_pad, run_film, smooth_closures
-
-ETA, P0, U0 = 1.4, 1.6e5, 1e-4
+from solver_cases import ETA, P0, U0, film_for, mean_psi_from_rate, run_film, scene
 
 
 def rectangle_mean_psi(a, b, terms=401):
@@ -21,8 +19,9 @@ def rectangle_mean_psi(a, b, terms=401):
 def test_strip_follows_eq10():
     """Strip of width w drained on its long edges: 1/u^2 - 1/u0^2 = 2 t p0 / (eta w^2)."""
     w = 0.01
-    pad = rectangle_pad(w, 0.2 * w, 8, drained=("x-", "x+"), ny=2)
-    _, levels, _ = run_film(pad, smooth_closures(), degree=2, tol=1e-5, t_end=1e6)
+    sc = scene({"kind": "rectangle", "length": w, "width": 0.2 * w,
+                "drained_sides": ["x-", "x+"]}, degree=2, tol=1e-5, end=1e6)
+    _, levels, _ = run_film(sc)
     t = np.array([lv.t for lv in levels])
     u = np.array([lv.u for lv in levels])
     exact = (1 / U0**2 + 2 * t * P0 / (ETA * w**2)) ** -0.5
@@ -33,8 +32,8 @@ def test_strip_follows_eq10():
 def test_disc_follows_stefan():
     """Disc of radius R: du/dt = -2 u^3 p0 / (3 eta R^2), integrated in closed form."""
     R = 5e-3
-    pad = disc_pad(R, R / 12)
-    _, levels, _ = run_film(pad, smooth_closures(), degree=2, tol=1e-5, t_end=1e4)
+    sc = scene({"kind": "disc", "radius": R}, degree=2, tol=1e-5, mesh_size=0.5)
+    _, levels, _ = run_film(sc)
     t = np.array([lv.t for lv in levels])
     u = np.array([lv.u for lv in levels])
     exact = (1 / U0**2 + 4 * P0 * t / (3 * ETA * R**2)) ** -0.5
@@ -44,12 +43,9 @@ def test_disc_follows_stefan():
 def test_square_mean_psi():
     """Square of side a: <psi> = 0.0351442 a^2, read from the solve's squeeze rate."""
     a = 0.02
-    from treadsim.solvers.options import DEFAULTS
-    from treadsim.solvers.rigid import RigidFilm
-
-    film = RigidFilm(rectangle_pad(a, a, 24), smooth_closures(), ETA, P0, 2, DEFAULTS)
-    psi = mean_psi_from_rate(film, 1e-5)
-    assert psi / a**2 == pytest.approx(0.0351442, rel=2e-5)
+    film = film_for(scene({"kind": "rectangle", "length": a, "width": a}, degree=2,
+                          mesh_size=0.5))
+    assert mean_psi_from_rate(film, 1e-5) / a**2 == pytest.approx(0.0351442, rel=2e-5)
     assert rectangle_mean_psi(1.0, 1.0) == pytest.approx(0.0351442, rel=3e-6)
 
 
@@ -58,13 +54,13 @@ def test_block4_against_block1():
     separation is the ratio of the blocks' <psi> from the double sine series."""
     from treadsim.run import crossing_time
 
-    length, width = 25e-3, 50e-3
+    block1 = {"kind": "rectangle", "length": 25e-3, "width": 50e-3}
+    block4 = {"kind": "blocks", "count": 4, "length": 6.25e-3, "width": 50e-3, "gap": 2e-3}
     times = []
-    for lx in (length, length / 4):  # Block4's drained channels make its blocks independent
-        pad = rectangle_pad(lx, width, 6, ny=12)
-        _, levels, _ = run_film(pad, smooth_closures(), degree=2, tol=1e-5, t_end=1e5)
+    for g in (block1, block4):
+        _, levels, _ = run_film(scene(g, degree=2, tol=1e-5, end=1e5, mesh_size=2.0))
         t = [lv.t for lv in levels]
         times.append(crossing_time(t, [math.log(lv.u) for lv in levels], math.log(1e-6)))
-    series = rectangle_mean_psi(length, width) / rectangle_mean_psi(length / 4, width)
-    assert times[0] / times[1] == pytest.approx(series, rel=2e-3)
+    series = rectangle_mean_psi(25e-3, 50e-3) / rectangle_mean_psi(6.25e-3, 50e-3)
     assert series == pytest.approx(11.9, abs=0.05)  # the issue's number for the paper's blocks
+    assert times[0] / times[1] == pytest.approx(series, rel=2e-3)

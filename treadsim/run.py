@@ -288,11 +288,14 @@ class _Progress:
 
 
 def _plots(outdir: Path, rows: list[dict], has_area: bool) -> None:
+    """separation.png and contact.png on log time (nothing before a first step)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    if len(rows) < 2:
+        return
     t = [r["time_s"] for r in rows]
     fig, ax = plt.subplots(figsize=(5, 3.5), layout="constrained")
     ax.loglog(t, [r["separation_m"] for r in rows])

@@ -58,20 +58,46 @@ class HermiteLogTable:
         d0, d1 = self.d[:-1] * self.dx, self.d[1:] * self.dx
         dy = y1 - y0
         inner = np.stack([y0, d0, 3 * dy - 2 * d0 - d1, d0 + d1 - 2 * dy], axis=1)
-        first = [self.y[0], d0[0], 0.0, 0.0]
-        last = [self.y[-1], d1[-1], 0.0, 0.0]
-        # rows: extrapolation below, the n - 1 intervals, extrapolation above; in t = s - origin
-        self.coef = [np.ascontiguousarray(c) for c in np.vstack([first, inner, last]).T]
+        # rows: below (origin at node -1), the n - 1 intervals, above (origin at node n - 1);
+        # in row r the local coordinate is t = s + 1 - r, s = (ln u - x0)/dx
+        below = [self.y[0] - d0[0], d0[0], 0.0, 0.0]
+        above = [self.y[-1], d1[-1], 0.0, 0.0]
+        self.coef = [np.ascontiguousarray(c) for c in np.vstack([below, inner, above]).T]
 
-    def __call__(self, lnu: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(y, dy/dlnu, s) at ``lnu``; s = (lnu - x0)/dx is < 0 below and > n - 1 above."""
-        s = (lnu - self.x0) * (1.0 / self.dx)
-        row = np.clip(s + 1.0, 0.0, self.n).astype(np.intp)  # floor, as the argument is >= 0
-        t = s - np.maximum(row - 1, 0)
+    def rows(self, lnu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(row, t) of each point; row n marks points above the table, row 0 below it."""
+        s1 = lnu * (1.0 / self.dx)
+        s1 += 1.0 - self.x0 / self.dx
+        row = np.clip(s1, 0.0, self.n).astype(np.intp)
+        s1 -= row
+        return row, s1
+
+    def value(self, row: np.ndarray, t: np.ndarray) -> np.ndarray:
+        """y at the located points."""
         c0, c1, c2, c3 = (c.take(row) for c in self.coef)
-        val = c0 + t * (c1 + t * (c2 + t * c3))
-        der = (c1 + t * (2 * c2 + 3 * t * c3)) * (1.0 / self.dx)
-        return val, der, s
+        return self._horner(c0, c1, c2, c3, t)
+
+    def value_and_slope(self, row: np.ndarray, t: np.ndarray):
+        """(y, dy/d(ln u)) at the located points."""
+        c0, c1, c2, c3 = (c.take(row) for c in self.coef)
+        slope = 3.0 * c3
+        slope *= t
+        slope += 2.0 * c2
+        slope *= t
+        slope += c1
+        slope *= 1.0 / self.dx
+        return self._horner(c0, c1, c2, c3, t), slope
+
+    @staticmethod
+    def _horner(c0, c1, c2, c3, t):
+        """c0 + t (c1 + t (c2 + t c3)), in place in c3."""
+        c3 *= t
+        c3 += c2
+        c3 *= t
+        c3 += c1
+        c3 *= t
+        c3 += c0
+        return c3
 
     @property
     def top(self) -> tuple[float, float, float]:
@@ -79,24 +105,29 @@ class HermiteLogTable:
         return self.x0 + self.dx * (self.n - 1), self.y[-1], self.d[-1]
 
 
-def _exp_of_log(tab: HermiteLogTable, u: np.ndarray, cap: float | None):
-    """exp(y) and its u-derivative, y extrapolated as documented in the module."""
+def _exp_of_log(tab: HermiteLogTable, u: np.ndarray, derivative: bool, cap: float | None = None):
+    """exp(y) (or its u-derivative), y extrapolated as documented in the module."""
     shape = np.shape(u)
     u = np.ravel(u)
-    y, dy, s = tab(np.log(u))
-    dydu = dy / u
-    above = np.flatnonzero(s > tab.n - 1)
+    row, t = tab.rows(np.log(u))
+    y, der = tab.value_and_slope(row, t) if derivative else (tab.value(row, t), None)
+    above = np.flatnonzero(row == tab.n)
+    xb, yb, db = tab.top
+    ub = np.exp(xb)
     if above.size:  # the exponential tail: linear in u
-        xb, yb, db = tab.top
-        ub = np.exp(xb)
         y[above] = yb + db / ub * (u[above] - ub)
-        dydu[above] = db / ub
-    val = np.exp(y)
-    der = val * dydu
+    val = np.exp(y, out=y)
+    if not derivative:
+        if cap is not None:
+            np.minimum(val, cap, out=val)
+        return val.reshape(shape)
+    der /= u
+    if above.size:
+        der[above] = db / ub
+    der *= val
     if cap is not None:
         der[val > cap] = 0.0
-        np.minimum(val, cap, out=val)
-    return val.reshape(shape), der.reshape(shape)
+    return der.reshape(shape)
 
 
 class TabulatedContact:
@@ -106,13 +137,13 @@ class TabulatedContact:
         self._p, self._a = pressure, area
 
     def pressure(self, u):
-        return _exp_of_log(self._p, u, None)[0]
+        return _exp_of_log(self._p, u, False)
 
     def pressure_derivative(self, u):
-        return _exp_of_log(self._p, u, None)[1]
+        return _exp_of_log(self._p, u, True)
 
     def area(self, u):
-        return _exp_of_log(self._a, u, 1.0)[0]
+        return _exp_of_log(self._a, u, False, cap=1.0)
 
 
 class TabulatedFlowFactor:
@@ -121,27 +152,30 @@ class TabulatedFlowFactor:
     def __init__(self, phi: HermiteLogTable):
         self._t = phi
 
-    def _eval(self, u):
+    def _eval(self, u, derivative: bool):
         shape = np.shape(u)
         u = np.ravel(u)
-        val, der, s = self._t(np.log(u))
-        der /= u
-        below = np.flatnonzero(s < 0)
-        val[below], der[below] = self._t.y[0], 0.0
-        above = np.flatnonzero(s > self._t.n - 1)
+        row, t = self._t.rows(np.log(u))
+        if derivative:
+            out = self._t.value_and_slope(row, t)[1]
+            out /= u
+            out[row == 0] = 0.0
+        else:
+            out = self._t.value(row, t)
+            out[row == 0] = self._t.y[0]
+        above = np.flatnonzero(row == self._t.n)
         if above.size:  # 1 - phi = (1 - phi_end) (u_end/u)^m, m from the end slope
             xb, yb, db = self._t.top
             m = db / max(1.0 - yb, 1e-300)
             rm = (np.exp(xb) / u[above]) ** m
-            val[above] = 1.0 - (1.0 - yb) * rm
-            der[above] = m * (1.0 - yb) * rm / u[above]
-        return val.reshape(shape), der.reshape(shape)
+            out[above] = m * (1.0 - yb) * rm / u[above] if derivative else 1.0 - (1.0 - yb) * rm
+        return out.reshape(shape)
 
     def value(self, u):
-        return self._eval(u)[0]
+        return self._eval(u, False)
 
     def derivative(self, u):
-        return self._eval(u)[1]
+        return self._eval(u, True)
 
 
 class ClosureTable:

@@ -20,14 +20,16 @@ def pad_session(g: Geometry, numerics: Numerics, comm=MPI.COMM_WORLD):
     """Build and mesh the pad and yield ``(PadMesh, Model or None)`` while the gmsh model still
     exists on rank 0 (for export; ``Model`` is None on other ranks). Every rank plans the pad
     first, so a SceneError (misfit, budget) is raised on all ranks before gmsh starts."""
-    plan_pad(g, numerics)
+    start = time.perf_counter()
+    plan = plan_pad(g, numerics)
+    plan_time = time.perf_counter() - start
     rank0 = comm.rank == 0
     with gmsh_session() if rank0 else _nothing():
         model, facts = None, None
         if rank0:
-            model = build_model(g, numerics)
+            model = build_model(g, numerics, plan)
             mesh_time = mesh_model()
-            facts = (model.groups, model.depth, model.build_time_s, mesh_time,
+            facts = (model.groups, model.depth, plan_time + model.build_time_s, mesh_time,
                      model.plan.estimate, model.plan.smallest_feature)
         groups, depth, build_time, mesh_time, estimate, smallest = comm.bcast(facts, root=0)
         start = time.perf_counter()

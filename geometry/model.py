@@ -14,6 +14,7 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 
 import gmsh
+import numpy as np
 
 from ..scene import Geometry, Numerics
 from .sizing import GROWTH, Plan, plan_pad
@@ -55,11 +56,14 @@ def gmsh_session():
         gmsh.finalize()
 
 
-def build_model(g: Geometry, numerics: Numerics) -> Model:
-    """Plan the pad and build its geometry, groups and sizes in the current gmsh session
-    (nothing meshed). SceneError if the pad does not fit or exceeds the element budget."""
+def build_model(g: Geometry, numerics: Numerics, plan: Plan | None = None) -> Model:
+    """Build the pad's geometry, groups and sizes in the current gmsh session (nothing meshed).
+
+    ``plan``: the pad's ``plan_pad(g, numerics)`` if already made. SceneError if the pad does
+    not fit or exceeds the element budget.
+    """
     start = time.perf_counter()
-    plan = plan_pad(g, numerics)
+    plan = plan or plan_pad(g, numerics)
     lay = plan.layout
     gmsh.model.add("pad")
     gmsh.option.setNumber("Geometry.AutoCoherence", 0)
@@ -166,7 +170,35 @@ def _sizes(plan: Plan, surfaces: dict, line_faces: dict, vertex: dict) -> None:
 
 
 def mesh_model() -> float:
-    """Mesh the current model in 2D; returns the wall time, s."""
+    """Mesh the current model in 2D and compact it; returns the wall time, s."""
     start = time.perf_counter()
     gmsh.model.mesh.generate(2)
+    compact_model()
     return time.perf_counter() - start
+
+
+def compact_model() -> None:
+    """Replace the meshed model by one discrete entity per physical group, same nodes, elements
+    and groups. ``dolfinx.io.gmsh.model_to_mesh`` concatenates per entity, so its cost grows as
+    entities x elements: a lattice of thousands of cells needs this to stay linear."""
+    node_tags, coords, _ = gmsh.model.mesh.getNodes()
+    groups = []
+    for dim, tag in gmsh.model.getPhysicalGroups():
+        etype = gmsh.model.mesh.getElementType("triangle" if dim == 2 else "line", 1)
+        tags, nodes = [], []
+        for entity in gmsh.model.getEntitiesForPhysicalGroup(dim, tag):
+            t, n = gmsh.model.mesh.getElementsByType(etype, entity)
+            tags.append(t)
+            nodes.append(n)
+        groups.append((dim, tag, gmsh.model.getPhysicalName(dim, tag), etype,
+                       np.concatenate(tags), np.concatenate(nodes)))
+    gmsh.model.remove()
+    gmsh.model.add("pad")
+    holder = None
+    for dim, tag, name, etype, tags, nodes in groups:
+        entity = gmsh.model.addDiscreteEntity(dim)
+        if holder is None:
+            holder = entity
+            gmsh.model.mesh.addNodes(dim, entity, node_tags, coords)
+        gmsh.model.mesh.addElementsByType(entity, etype, tags, nodes)
+        gmsh.model.addPhysicalGroup(dim, [entity], tag, name)

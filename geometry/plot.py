@@ -63,8 +63,9 @@ def plot_pad(path: Path, xy: np.ndarray, cells: dict, facets: dict, title: str) 
     ax.set_aspect("equal")
     ax.set_axis_off()
     length, label = _scale_length((hi - lo).max())
-    ax.add_artist(AnchoredSizeBar(ax.transData, length, label, "lower right", pad=0.4,
-                                  frameon=True, size_vertical=length / 40))
+    ax.add_artist(AnchoredSizeBar(ax.transData, length, label, "lower left", pad=0.4,
+                                  frameon=False, size_vertical=length / 40,
+                                  bbox_to_anchor=(1.02, 0.0), bbox_transform=ax.transAxes))
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8,
               frameon=False)
     ax.set_title(title, fontsize=9)

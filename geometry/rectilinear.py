@@ -21,8 +21,9 @@ def split(length: float, pitch: float, width: float, field: str, level: int) -> 
     """Number of sub-blocks and their length (m) when a block of ``length`` is cut at ``pitch``."""
     n = round((length + width) / pitch)
     if n < 2:
-        raise SceneError(field, pitch, f"does not fit: the blocks of level {level - 1} are "
-                         f"{length:g} m long, so round((L + w) / pitch) = {n} < 2 sub-blocks; "
+        where = "the pad is" if level == 1 else f"the blocks of level {level - 1} are"
+        raise SceneError(field, pitch, f"does not fit: {where} {length:g} m long, so "
+                         f"round((L + w) / pitch) = {n} < 2 sub-blocks; "
                          f"use a pitch <= {(length + width) / 1.5:g} m")
     return n, (length - (n - 1) * width) / n
 

@@ -21,7 +21,7 @@ from .rectilinear import rectilinear_layout
 BLOCK_ELEMENTS = 10  # elements across the smallest side of a block
 GROWTH = 0.3  # largest slope of the element size inside a block
 TRIANGLE = math.sqrt(3) / 4  # area of an equilateral triangle of unit side
-FILL = 1.0  # gmsh triangles per ideal triangle: measured 0.9-1.25 (docs/geometry.md)
+FILL = 1.1  # gmsh triangles per ideal triangle: measured 0.95-1.2 (docs/geometry.md)
 
 
 @dataclass

@@ -9,6 +9,7 @@ import gmsh
 import numpy as np
 
 from ..fem import MPI, dolfinx
+import ufl  # noqa: E402 - after treadsim.fem (MPI ordering)
 from ..scene import Geometry, Numerics
 from .model import Model, build_model, gmsh_session, mesh_model
 from .pad import PadMesh
@@ -37,13 +38,14 @@ def pad_session(g: Geometry, numerics: Numerics, comm=MPI.COMM_WORLD):
         distribute_time = time.perf_counter() - start
         mesh = data.mesh
         data.cell_tags.name, data.facet_tags.name = "cell_tags", "facet_tags"
-        block_tag = groups.get("blocks")
+        areas = {name: tagged_area(mesh, data.cell_tags, tag) for name, tag in groups.items()
+                 if name == "blocks" or name.startswith("channels_")}
         info = {"element_count": mesh.topology.index_map(2).size_global,
                 "estimated_elements": estimate, "smallest_feature_m": smallest,
                 "build_time_s": build_time, "mesh_time_s": mesh_time,
-                "distribute_time_s": distribute_time}
+                "distribute_time_s": distribute_time, "areas_m2": areas}
         pad = PadMesh(mesh, data.cell_tags, data.facet_tags, groups, depth,
-                      tagged_area(mesh, data.cell_tags, block_tag), info)
+                      areas.get("blocks", 0.0), info)
         yield pad, model
 
 
@@ -57,11 +59,8 @@ def build_pad(g: Geometry, numerics: Numerics, comm=MPI.COMM_WORLD) -> PadMesh:
         return pad
 
 
-def tagged_area(mesh, cell_tags, tag: int | None) -> float:
-    """Area (m^2) of the cells with ``tag``, summed over all ranks (0 for None)."""
-    if tag is None:
-        return 0.0
-    import ufl
+def tagged_area(mesh, cell_tags, tag: int) -> float:
+    """Area (m^2) of the cells with ``tag``, summed over all ranks."""
 
     dx = ufl.Measure("dx", domain=mesh, subdomain_data=cell_tags)
     form = dolfinx.fem.form(dolfinx.fem.Constant(mesh, np.float64(1.0)) * dx(tag))

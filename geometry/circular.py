@@ -28,19 +28,26 @@ MAX_ARC = math.pi / 3  # longest arc of one gmsh circle arc, rad
 class _Clipper:
     """Half-planes ``n . x <= c``; clips polygons over shared point keys deterministically."""
 
-    def __init__(self, points: dict, planes: list, snap: float):
-        self.points, self.planes, self.snap = points, planes, snap
+    def __init__(self, points: dict, planes: list, tol: float):
+        self.points, self.planes, self.tol = points, planes, tol
         self.sides = {}
 
+    def snap(self, distance: float) -> None:
+        """Move every point closer than ``distance`` to a line onto it (before any clipping),
+        so that no cut leaves a sliver thinner than ``distance``."""
+        for (nx, ny), c in self.planes:
+            for key, (x, y) in self.points.items():
+                s = nx * x + ny * y - c
+                if abs(s) <= distance:
+                    self.points[key] = (x - s * nx, y - s * ny)
+
     def side(self, key, i: int) -> int:
-        """-1 inside, 0 on (points within ``snap`` are moved onto the line), +1 outside."""
+        """-1 inside, 0 on the line (within ``tol``), +1 outside half-plane i."""
         if (key, i) not in self.sides:
             (nx, ny), c = self.planes[i]
             x, y = self.points[key]
             s = nx * x + ny * y - c
-            if abs(s) <= self.snap:
-                self.points[key] = (x - s * nx, y - s * ny)
-            self.sides[key, i] = 0 if abs(s) <= self.snap else (1 if s > 0 else -1)
+            self.sides[key, i] = 0 if abs(s) <= self.tol else (1 if s > 0 else -1)
         return self.sides[key, i]
 
     def cross(self, a, b, i: int):
@@ -160,28 +167,30 @@ def hexpad_layout(g: Geometry, max_faces: int) -> Layout:
     if expected > max_faces:
         raise TooLarge(int(expected))
     points = {}
-    clip = _Clipper(points, planes, snap=0.05 * w)
+    clip = _Clipper(points, planes, tol=1e-9 * p)
     r_cell, r_out = (p - w) / SQ3, radius - w
-    keep = (lambda x, y: math.hypot(x, y) <= r_out) if angle else (lambda x, y: True)
     n = int(radius / (p * SQ3 / 2)) + 2
+    candidates = [(i, j) for i in range(-2 * n, 2 * n + 1) for j in range(-n, n + 1)
+                  if math.hypot(p * (i + j / 2), p * j * SQ3 / 2) <= radius + p]
+    for i, j in candidates:
+        cx, cy = p * (i + j / 2), p * j * SQ3 / 2
+        for m, (du, dt) in enumerate(VORONOI):
+            u, t = (3 * i + du) / 3, (3 * j + dt) / 3
+            points["v", 3 * i + du, 3 * j + dt] = (p * (u + t / 2), p * t * SQ3 / 2)
+            t = math.pi / 6 + m * math.pi / 3
+            points["c", i, j, m] = (cx + r_cell * math.cos(t), cy + r_cell * math.sin(t))
+    clip.snap(0.05 * w)
     cells = set()
-    for i in range(-2 * n, 2 * n + 1):
-        for j in range(-n, n + 1):
-            vs = [("v", 3 * i + du, 3 * j + dt) for du, dt in VORONOI]
-            for key, (du, dt) in zip(vs, VORONOI):
-                u, t = (3 * i + du) / 3, (3 * j + dt) / 3
-                points[key] = (p * (u + t / 2), p * t * SQ3 / 2)
-            if all(keep(*points[k]) for k in vs) and clip.polygon(vs):
-                cells.add((i, j))
+    for i, j in candidates:
+        vs = [("v", 3 * i + du, 3 * j + dt) for du, dt in VORONOI]
+        inside = not angle or all(math.hypot(*points[k]) <= r_out for k in vs)
+        if inside and clip.polygon(vs):
+            cells.add((i, j))
     faces = []
     drained = lv.treatment == "drained"
     for i, j in sorted(cells):
-        cx, cy = p * (i + j / 2), p * j * SQ3 / 2
         cs = [("c", i, j, m) for m in range(6)]
         vs = [("v", 3 * i + du, 3 * j + dt) for du, dt in VORONOI]
-        for m, key in enumerate(cs):
-            t = math.pi / 6 + m * math.pi / 3
-            points[key] = (cx + r_cell * math.cos(t), cy + r_cell * math.sin(t))
         cell = clip.polygon(cs)
         if cell:
             faces.append(Face([cell], 0, min_side=p - w))
@@ -216,7 +225,7 @@ def hexpad_layout(g: Geometry, max_faces: int) -> Layout:
     def on(key, plane) -> bool:
         (nx, ny), c = plane
         x, y = points[key]
-        return abs(nx * x + ny * y - c) <= clip.snap
+        return abs(nx * x + ny * y - c) <= clip.tol
 
     def outer_name(a, b):
         if (a, b) in arcs:

@@ -180,10 +180,11 @@ def test_hexpad_sector_covers_the_sector(tmp_path):
     assert pad.depth[pad.groups["channels_L1"]] == pytest.approx(1 * UM)
 
 
-def test_hexpad_patch_cells_and_channels_tile_the_square(tmp_path):
-    pad = build(scene(tmp_path, HEXPAD.format(region='region = "patch"\npatch_size = "33 um"',
-                                              treatment="resolved")))
-    s = 33 * UM
+@pytest.mark.parametrize("size_um", [33.0, 10.9])  # 10.9: cut 0.05 um from Voronoi vertices
+def test_hexpad_patch_cells_and_channels_tile_the_square(tmp_path, size_um):
+    region = f'region = "patch"\npatch_size = "{size_um} um"'
+    pad = build(scene(tmp_path, HEXPAD.format(region=region, treatment="resolved")))
+    s = size_um * UM
     assert area(pad, "blocks") + area(pad, "channels_L1") == pytest.approx(s * s, rel=1e-9)
     assert length(pad, "symmetry") == pytest.approx(4 * s, rel=1e-9)
     assert "rim" not in pad.groups

@@ -81,6 +81,9 @@ def test_same_mesh_under_two_ranks(serial, tmp_path):
     assert two["mpi_ranks"] == 2
     assert two["info"]["element_count"] == one["info"]["element_count"]
     assert two["block_area_m2"] == pytest.approx(one["block_area_m2"], rel=1e-12)
+    assert set(two["info"]["areas_m2"]) == {"blocks", "channels_L2"}
+    for name, a in one["info"]["areas_m2"].items():
+        assert two["info"]["areas_m2"][name] == pytest.approx(a, rel=1e-12)
     assert two["groups"] == one["groups"]
     assert result.stdout.count("elements") == 1  # printed once
 

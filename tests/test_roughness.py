@@ -38,7 +38,8 @@ def test_self_affine_moments_match_closed_form():
     H, q0, q1, qL, C0 = 0.7, 1e4, 1e7, 1e3, 1e-20
     s = self_affine(H, q0, C0=C0, cutoff_wavenumber=q1, lowest_wavenumber=qL)
     h2 = 2 * math.pi * C0 * ((q0**2 - qL**2) / 2 + q0**2 * (1 - (q1 / q0) ** (-2 * H)) / (2 * H))
-    s2 = 2 * math.pi * C0 * ((q0**4 - qL**4) / 4 + q0**4 * ((q1 / q0) ** (2 - 2 * H) - 1) / (2 - 2 * H))
+    s2 = 2 * math.pi * C0 * ((q0**4 - qL**4) / 4
+                             + q0**4 * ((q1 / q0) ** (2 - 2 * H) - 1) / (2 - 2 * H))
     assert s.rms_height == pytest.approx(math.sqrt(h2), rel=1e-9)
     assert s.rms_slope == pytest.approx(math.sqrt(s2), rel=1e-9)
 

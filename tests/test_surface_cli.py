@@ -71,3 +71,20 @@ def test_hurst_outside_unit_interval_exits_2(tmp_path):
     r = run_cli("surface", SCENES / "block1.toml", "-o", out, "--set", "surface.hurst=1.2")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
     assert "surface.hurst" in r.stderr and not out.exists()
+
+
+def test_spectrum_file_gives_the_closures_of_the_same_self_affine_spectrum(tmp_path):
+    from treadsim.roughness import self_affine
+    from treadsim.scene import load_scene
+    from treadsim.surface_report import surface_command
+
+    s = self_affine(0.8, 1e4, rms_height=5.5e-6, rms_slope=0.37)
+    (tmp_path / "rubber.csv").write_text(
+        "q,C\n" + "\n".join(f"{q:.12e},{c:.12e}" for q, c in zip(s.q, s.C)))
+    scene = tmp_path / "s.toml"
+    scene.write_text(BASE + 'model = "spectrum"\nfile = "rubber.csv"\n')
+    surface_command(load_scene(scene), tmp_path / "out")
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["rms_height_m"] == pytest.approx(5.5e-6, rel=1e-6)
+    assert summary["u0_m"] == pytest.approx(3.068e-6, rel=2e-3)  # docs/closures.md, self-affine
+    assert summary["beta"] == pytest.approx(0.03185, rel=2e-3)

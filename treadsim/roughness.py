@@ -142,7 +142,8 @@ def self_affine(hurst: float, rolloff_wavenumber: float, *, rms_height: float | 
     H = hurst
 
     def h2(C0_, q1):  # h_rms^2 of the model, m^2
-        return 2 * math.pi * C0_ * ((q0**2 - qL**2) / 2 + q0**2 * (1 - (q1 / q0) ** (-2 * H)) / (2 * H))
+        return 2 * math.pi * C0_ * ((q0**2 - qL**2) / 2
+                                     + q0**2 * (1 - (q1 / q0) ** (-2 * H)) / (2 * H))
 
     def s2(C0_, q1):  # slope_rms^2 of the model
         return 2 * math.pi * C0_ * ((q0**4 - qL**4) / 4
@@ -150,17 +151,16 @@ def self_affine(hurst: float, rolloff_wavenumber: float, *, rms_height: float | 
 
     q1 = cutoff_wavenumber
     if q1 is None:
-        if C0 is not None:
-            target = lambda x: s2(C0, x) - rms_slope**2  # noqa: E731
-        else:
-            target = lambda x: s2(1.0, x) / h2(1.0, x) - (rms_slope / rms_height) ** 2  # noqa: E731
-        hi = q0 * 1e12
-        if target(q0 * (1 + 1e-9)) >= 0 or target(hi) <= 0:
+        def target(x):  # > 0 when the cut-off x gives more slope than asked
+            if C0 is not None:
+                return s2(C0, x) - rms_slope**2
+            return s2(1.0, x) / h2(1.0, x) - (rms_slope / rms_height) ** 2
+
+        lo, hi = math.log(q0 * (1 + 1e-9)), math.log(q0 * 1e12)
+        if target(math.exp(lo)) >= 0 or target(math.exp(hi)) <= 0:
             raise SceneError(f"{field}.rms_slope", rms_slope, "cannot be reached by a cut-off "
                              "wavenumber above the roll-off (too small or too large)")
-        q1 = brentq(lambda lx: target(math.exp(lx)), math.log(q0 * (1 + 1e-9)), math.log(hi),
-                    xtol=1e-13)
-        q1 = math.exp(q1)
+        q1 = math.exp(brentq(lambda lx: target(math.exp(lx)), lo, hi, xtol=1e-13))
     if q1 <= q0:
         raise SceneError(f"{field}.cutoff_wavenumber", q1, f"must be > rolloff ({q0:g} 1/m)")
     if C0 is None:
@@ -244,8 +244,8 @@ def spectrum_from_profiles(paths: list[str], field: str = "surface.files",
     """Isotropic 2D spectrum from line scans (CSV x, z in m), as the seed paper does.
 
     The 1D spectra of all scans are averaged on log-spaced bins of q (from the longest scan's
-    2 pi / L to the finest Nyquist wavenumber), smoothed over +-1 bin, and turned into C2D by ``abel_2d_from_1d``; bins
-    where that gives C2D <= 0 (noise at the ends of the band) are dropped.
+    2 pi / L to the finest Nyquist wavenumber), smoothed over +-1 bin, and turned into C2D by
+    ``abel_2d_from_1d``; bins where that gives C2D <= 0 (noise at the ends of the band) are dropped.
     """
     qs, cs = [], []
     for path in paths:

@@ -46,13 +46,14 @@ def _plots(outdir: Path, data: dict) -> None:
     e_star = data["effective_modulus"]
     if "q" in data:
         figure("spectrum.png", "wavenumber q (1/m)", "C(q) (m$^4$)",
-               lambda ax: ax.plot(data["q"], data["C"], label=f"h_rms = {data['h_rms'] * 1e6:.3g} um,"
-                                  f" slope = {data['slope']:.3g}"))
+               lambda ax: ax.plot(data["q"], data["C"],
+                                  label=f"h_rms = {data['h_rms'] * 1e6:.3g} um, "
+                                        f"slope = {data['slope']:.3g}"))
         pc, ac = data["curve_p"], data["curve_area"]
+        small = np.minimum(np.sqrt(8 / np.pi) * pc / (e_star * data["slope"]), 1)
         figure("area_vs_pressure.png", "mean contact pressure p (Pa)", "A/A0",
                lambda ax: (ax.plot(pc, ac, label="Persson"),
-                           ax.plot(pc, np.minimum(np.sqrt(8 / np.pi) * pc / (e_star * data["slope"]), 1),
-                                   "--", label=r"$\sqrt{8/\pi}\,p/(E^* \sigma')$"),
+                           ax.plot(pc, small, "--", label=r"$\sqrt{8/\pi}\,p/(E^* \sigma')$"),
                            ax.set_xlim(1e-6 * e_star, 10 * e_star), ax.set_ylim(1e-6, 1.5)))
 
     def pressure(ax):
@@ -104,7 +105,8 @@ def surface_command(scene, outdir: Path) -> None:
         lo, hi = info["table_separation_range_m"]
         u = np.geomspace(lo / 3, hi * 1.5, 300)
         data |= {"q": spectrum.q, "C": spectrum.C, "label": spectrum.source,
-                 "slope": spectrum.rms_slope, "h_rms": spectrum.rms_height, "curve_p": curve.p, "curve_area": curve.area,
+                 "slope": spectrum.rms_slope, "h_rms": spectrum.rms_height,
+                 "curve_p": curve.p, "curve_area": curve.area,
                  "patir_cheng": PatirCheng(spectrum.rms_height).value(u),
                  "beta_computed": info["beta_computed"], "u0_computed": info["u0_computed_m"],
                  "beta_fitted": info["beta_fitted"], "u0_fitted": info["u0_fitted_m"]}

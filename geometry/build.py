@@ -28,11 +28,16 @@ def pad_session(g: Geometry, numerics: Numerics, comm=MPI.COMM_WORLD):
     with gmsh_session() if rank0 else _nothing():
         model, facts = None, None
         if rank0:
-            model = build_model(g, numerics, plan)
-            mesh_time = mesh_model()
-            facts = (model.groups, model.depth, plan_time + model.build_time_s, mesh_time,
-                     model.plan.estimate, model.plan.smallest_feature)
-        groups, depth, build_time, mesh_time, estimate, smallest = comm.bcast(facts, root=0)
+            try:
+                model = build_model(g, numerics, plan)
+                mesh_time = mesh_model()
+                facts = (model.groups, model.depth, plan_time + model.build_time_s, mesh_time)
+            except Exception as e:  # noqa: BLE001 - re-raised on every rank below
+                facts = e
+        facts = comm.bcast(facts, root=0)
+        if isinstance(facts, Exception):
+            raise facts
+        groups, depth, build_time, mesh_time = facts
         start = time.perf_counter()
         data = dolfinx.io.gmsh.model_to_mesh(gmsh.model if rank0 else None, comm, 0, gdim=2)
         distribute_time = time.perf_counter() - start
@@ -41,9 +46,10 @@ def pad_session(g: Geometry, numerics: Numerics, comm=MPI.COMM_WORLD):
         areas = {name: tagged_area(mesh, data.cell_tags, tag) for name, tag in groups.items()
                  if name == "blocks" or name.startswith("channels_")}
         info = {"element_count": mesh.topology.index_map(2).size_global,
-                "estimated_elements": estimate, "smallest_feature_m": smallest,
+                "estimated_elements": plan.estimate, "smallest_feature_m": plan.smallest_feature,
                 "build_time_s": build_time, "mesh_time_s": mesh_time,
-                "distribute_time_s": distribute_time, "areas_m2": areas}
+                "distribute_time_s": distribute_time, "areas_m2": areas,
+                "layout": plan.layout.facts}
         pad = PadMesh(mesh, data.cell_tags, data.facet_tags, groups, depth,
                       areas.get("blocks", 0.0), info)
         yield pad, model
@@ -61,7 +67,6 @@ def build_pad(g: Geometry, numerics: Numerics, comm=MPI.COMM_WORLD) -> PadMesh:
 
 def tagged_area(mesh, cell_tags, tag: int) -> float:
     """Area (m^2) of the cells with ``tag``, summed over all ranks."""
-
     dx = ufl.Measure("dx", domain=mesh, subdomain_data=cell_tags)
     form = dolfinx.fem.form(dolfinx.fem.Constant(mesh, np.float64(1.0)) * dx(tag))
     return mesh.comm.allreduce(dolfinx.fem.assemble_scalar(form), op=MPI.SUM)

@@ -155,7 +155,7 @@ def closures_for_scene(scene) -> Closures:
     info |= {"rms_height_m": spectrum.rms_height, "rms_slope": spectrum.rms_slope}
     table = None
     if contact_choice in ("persson", "exponential") or flow_choice == "bruggeman":
-        table = closure_table(spectrum, e_star, scene.numerics.table_points)
+        table = closure_table(spectrum, e_star, scene.numerics.closure_points)
         info |= table.describe()
     if table is not None:  # eq. (8) with beta, u0 from the theory's small-pressure limit
         info |= {"beta": table.beta, "u0_m": table.u0_m}

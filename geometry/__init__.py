@@ -11,7 +11,8 @@ from .sizing import estimate_elements
 
 
 def build_pad(geometry, numerics, comm=None):
-    """The pad meshed and distributed over ``comm`` (default COMM_WORLD); see ``build.build_pad``."""
+    """The pad meshed and distributed over ``comm`` (default COMM_WORLD), see
+    ``build.build_pad``; dolfinx is imported only when this is called."""
     from .build import build_pad as build
     from ..fem import MPI
 

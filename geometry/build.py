@@ -11,7 +11,7 @@ import numpy as np
 from ..fem import MPI, dolfinx
 import ufl  # noqa: E402 - after treadsim.fem (MPI ordering)
 from ..scene import Geometry, Numerics
-from .model import Model, build_model, gmsh_session, mesh_model
+from .model import build_model, gmsh_session, mesh_model
 from .pad import PadMesh
 from .sizing import plan_pad
 

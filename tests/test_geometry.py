@@ -198,7 +198,7 @@ def test_hexpad_drained_cells_have_hexagon_drains(tmp_path):
     cells = round(area(pad, "blocks") / (1.5 * math.sqrt(3) * side ** 2))
     assert area(pad, "blocks") == pytest.approx(cells * 1.5 * math.sqrt(3) * side ** 2, rel=1e-9)
     assert length(pad, "drain_L1") == pytest.approx(cells * 6 * side, rel=1e-9)
-    # cells whose Voronoi hexagon lies within R - w of the centre: about pi (R - w)^2 / (area per cell)
+    # kept: cells whose Voronoi hexagon lies within R - w, about pi (R - w)^2 / (area per cell)
     assert 0.7 < cells / (math.pi * (59 * UM) ** 2 / (math.sqrt(3) / 2 * (11 * UM) ** 2)) < 1.0
 
 

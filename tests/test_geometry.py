@@ -12,6 +12,7 @@ import pytest
 import treadsim.fem  # noqa: F401 - MPI ordering before dolfinx
 from treadsim.fem import dolfinx
 from treadsim.geometry import build_pad, estimate_elements
+from treadsim.geometry.sizing import plan_pad
 from treadsim.scene import load_scene
 
 import ufl
@@ -234,3 +235,48 @@ def test_estimate_predicts_the_element_count(tmp_path, text, numerics):
     estimate = estimate_elements(s.geometry, s.numerics)
     count = build(s).info["element_count"]
     assert 0.75 < count / estimate < 1.35
+
+
+def test_hexpad_lattice_build_is_linear_in_cells(tmp_path):
+    """Doubling the radius (4x the cells) costs ~4x, not the ~16x of a boolean fragment."""
+    import time
+
+    from treadsim.geometry import build_model, gmsh_session
+
+    times, cells = [], []
+    for radius in ("0.125 mm", "0.25 mm"):
+        s = scene(tmp_path, HEXPAD.format(region="", treatment="resolved").replace(
+            '"60 um"', f'"{radius}"'))
+        with gmsh_session():
+            start = time.perf_counter()
+            model = build_model(s.geometry, s.numerics)
+            times.append(time.perf_counter() - start)
+        cells.append(model.plan.layout.facts["cells"])
+    assert times[1] / times[0] < 2.5 * cells[1] / cells[0]
+
+
+def test_frog_pad_has_about_7000_cells_and_is_over_budget(tmp_path):
+    s = scene(tmp_path, HEXPAD.format(region="", treatment="resolved").replace(
+        '"60 um"', '"0.5 mm"'), "element_budget = 100000000")
+    plan = plan_pad(s.geometry, s.numerics)
+    assert 7000 < plan.layout.facts["cells"] < 7500
+    assert plan.estimate > 2_000_000  # the default budget: a sector or homogenization is needed
+
+
+@pytest.mark.parametrize("levels,blocks_mm2,channels", [
+    # level 1 absent: its channels are block; level 2 cuts its 9.33 mm blocks into 3 of 2.78 mm
+    ([("10 mm", "1 mm", "absent"), ("3 mm", "0.5 mm", "resolved")], 3 * 3 * (28 / 3 - 1) / 3 * 20
+     + 2 * 20, {"channels_L2": 3 * 2 * 0.5 * 20}),
+    # level 2 homogenized: not meshed, its blocks are continuous
+    ([("10 mm", "1 mm", "resolved"), ("3 mm", "0.5 mm", "homogenized")], 3 * 28 / 3 * 20,
+     {"channels_L1": 2 * 1 * 20}),
+])
+def test_absent_and_homogenized_levels_are_block(tmp_path, levels, blocks_mm2, channels):
+    text = '[geometry]\nkind = "grooves"\nlength = "30 mm"\nwidth = "20 mm"\n' + "".join(
+        f'[[geometry.levels]]\npitch = "{p}"\nchannel_width = "{w}"\ntreatment = "{t}"\n'
+        for p, w, t in levels)
+    pad = build(scene(tmp_path, text, "mesh_size = 2.0"))
+    assert area(pad, "blocks") == pytest.approx(blocks_mm2 * MM * MM, rel=1e-9)
+    for name, a in channels.items():
+        assert area(pad, name) == pytest.approx(a * MM * MM, rel=1e-9)
+    assert set(pad.groups) == {"blocks", "rim", *channels}

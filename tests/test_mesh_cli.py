@@ -105,6 +105,9 @@ LEVEL = '[[geometry.levels]]\npitch = "{p}"\nchannel_width = "{w}"\n'
                                                                                    w="0.5 mm"),
      "do not nest"),
     ("pitch does not fit", BASE + LEVEL.format(p="15 mm", w="1 mm"), "does not fit"),
+    ("resolved below homogenized", BASE + LEVEL.format(p="5 mm", w="1 mm")
+     + 'treatment = "homogenized"\n' + LEVEL.format(p="2 mm", w="0.5 mm"),
+     "must be homogenized or absent"),
     ("budget overrun", BASE + LEVEL.format(p="5 mm", w="0.01 mm") +
      "[numerics]\nelement_budget = 10000\n", "homogenized"),
     ("frog pad over budget", '[geometry]\nkind = "hexpad"\nradius = "0.5 mm"\n' +

@@ -115,6 +115,12 @@ def _run(args, petsc_args: list[str]) -> None:
         study_command(args.study, Path(args.output), args.resume, petsc_args)
 
 
+def _rank() -> int:
+    """This process's MPI rank (0 when MPI was never started), so errors print once."""
+    mpi = sys.modules.get("mpi4py.MPI")
+    return mpi.COMM_WORLD.rank if mpi is not None and mpi.Is_initialized() else 0
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     petsc_args: list[str] = []
@@ -132,6 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         _run(args, petsc_args)
     except UserError as e:
-        print(f"treadsim {args.command}: error: {e}", file=sys.stderr)
+        if _rank() == 0:
+            print(f"treadsim {args.command}: error: {e}", file=sys.stderr)
         return e.exit_code
     return 0

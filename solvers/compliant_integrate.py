@@ -2,8 +2,8 @@
 
 As ``integrate`` for the rigid block, with the state a nodal field: each step is predicted
 (quadratic extrapolation of the field through the last levels), solved by one SNES system,
-judged by the largest relative local error over the nodes (Milne's device on the field, the
-same on every rank by an allreduce) and either accepted or rolled back and retried smaller.
+judged by the area-weighted rms of the nodes' relative local errors (Milne's device on the
+field, the same on every rank by an allreduce) and either accepted or rolled back and retried smaller.
 The first level is the consistent initial data: ``u = u0`` off the drains, the drains' own
 separation from the layer balance with ``p = 0``, the pressure and plate stress that go with
 them. The drain outflow is integrated with the same BDF weights as u, so the discrete volume
@@ -42,8 +42,10 @@ class FieldLevel:
     snes_iterations: int
 
 
-def field_error(comm, history: History, h: float, u_new: np.ndarray, n_owned: int) -> float:
-    """Largest relative local error over the owned nodes of the step to ``u_new``."""
+def field_error(comm, history: History, h: float, u_new: np.ndarray, mass: np.ndarray,
+                n_owned: int) -> float:
+    """Relative local error of the step to ``u_new``: the area-weighted rms over the owned
+    nodes of |error| / u (a node that seals does not stall the whole pad, as a max would)."""
     gap = np.abs(u_new[:n_owned] - predict(history, h)[:n_owned])
     if len(history.u) == 3:
         h1 = history.tau[-1] - history.tau[-2]
@@ -51,8 +53,10 @@ def field_error(comm, history: History, h: float, u_new: np.ndarray, n_owned: in
         cc = h * h * (h + h1) ** 2 / (6 * (2 * h + h1))
         cp = h * (h + h1) * (h + h1 + h2) / 6
         gap *= cc / (cc + cp)
-    local = float(np.max(gap / np.abs(u_new[:n_owned]))) if n_owned else 0.0
-    return comm.allreduce(local, op=MPI.MAX)
+    m = mass[:n_owned]
+    sums = comm.allreduce(np.array([float(np.sum(m * (gap / u_new[:n_owned]) ** 2)),
+                                    float(np.sum(m))]), op=MPI.SUM)
+    return math.sqrt(sums[0] / sums[1])
 
 
 def initial_state(film, u0: float, stats: Stats):
@@ -125,7 +129,7 @@ def integrate_compliant(film, u0: float, t0: float, t_end: float, outputs: list[
             h_new = h_try / 4
         else:
             u_new = film.separation_nodes.copy()
-            err = field_error(comm, hist, h_try, u_new, film.n_owned)
+            err = field_error(comm, hist, h_try, u_new, film.lumped_mass, film.n_owned)
             h_new = next_step(control, h_try, err, len(hist.u))
             if err > control.tolerance:
                 why, stats.rejected_error = "error", stats.rejected_error + 1

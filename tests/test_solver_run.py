@@ -32,8 +32,12 @@ end = "1e4 s"
 milestones = ["10 um"]
 outputs = ["1 s", "10 s"]
 
+[effects]
+block = "rigid"
+
 [numerics]
 mesh_size = 2.0
+method = "full"
 """
 
 
@@ -67,7 +71,8 @@ def test_run_writes_the_design_outputs(serial):
     s = json.loads((serial / "summary.json").read_text())
     assert s["status"] == "completed" and s["mpi_ranks"] == 1
     assert s["scene"]["geometry"]["kind"] == "rectangle"
-    assert set(s["effects"]) == {"contact", "flow_factor", "block"}
+    assert {"contact", "flow_factor", "block"} <= set(s["effects"])
+    assert s["effects"]["method"]["choice"] == "full" and s["effects"]["block"]["choice"] == "rigid"
     assert s["effects"]["contact"]["choice"] == "exponential"
     assert s["milestones"]["separation"]["1e-05"] > 0
     assert 0 < s["milestones"]["contact_fraction_of_final"]["0.5"] < \
@@ -77,6 +82,21 @@ def test_run_writes_the_design_outputs(serial):
     assert {"setup", "solve"} <= set(s["wall_time_s"]) and "dolfinx" in s["versions"]
     assert (serial / "separation.png").is_file() and (serial / "contact.png").is_file()
     assert (serial / "pressure.bp").exists() or (serial / "pressure.xdmf").exists()
+
+
+def test_full_transient_agrees_with_the_reduced_method(scene_file, serial):
+    """Second method: the resistance table + ODE (``numerics.method = reduced``)."""
+    out = scene_file.parent / "reduced"
+    done = run_cli("run", scene_file, "-o", out, "--set", "numerics.method='reduced'",
+                   "--set", "numerics.time_tolerance=1e-6")
+    assert done.returncode == 0, done.stderr[-3000:]
+    full = json.loads((serial / "summary.json").read_text())["milestones"]
+    reduced = json.loads((out / "summary.json").read_text())["milestones"]
+    assert reduced["separation"]["1e-05"] == pytest.approx(full["separation"]["1e-05"],
+                                                           rel=3e-3)
+    for f in ("0.5", "0.9"):
+        assert reduced["contact_fraction_of_final"][f] == pytest.approx(
+            full["contact_fraction_of_final"][f], rel=3e-3)
 
 
 @pytest.mark.mpi
@@ -105,10 +125,3 @@ def test_a_step_that_cannot_be_taken_stops_with_one_line(scene_file):
     assert len(lines) == 1 and "no time step possible at t = 1e-06 s" in lines[0], done.stderr
     assert len(_table(out)) == 1  # the initial state is on disk
     assert json.loads((out / "summary.json").read_text())["status"] == "failed"
-
-
-def test_compliant_block_is_refused_before_any_output(scene_file):
-    out = scene_file.parent / "compliant"
-    done = run_cli("run", scene_file, "-o", out, "--set", "effects.block='compliant'")
-    assert done.returncode == 2 and "compliant" in done.stderr
-    assert not out.exists()

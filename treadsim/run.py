@@ -10,16 +10,18 @@ The physics is in ``treadsim.solvers``; this module only drives it and reports.
 from __future__ import annotations
 
 import csv
+import dataclasses
 import json
 import math
 import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 
 from .fem import MPI, PETSc, dolfinx  # noqa: F401 - import order (treadsim.fem)
-from .errors import UserError
+from .errors import SceneError
 
 COLUMNS = ("time_s", "separation_m", "contact_area_ratio", "contact_load_share",
            "fluid_pressure_pa", "contact_pressure_pa", "fluid_volume_m3", "drain_outflow_m3",
@@ -28,68 +30,107 @@ PROGRESS_AFTER_S = 3.0
 
 
 def run_command(scene, outdir: Path, petsc_args: list[str]) -> dict:
-    """Run ``scene`` and write its output into ``outdir``; returns the summary (every rank).
+    """``treadsim run``: ``run_scene`` on every rank of COMM_WORLD, with a progress display."""
+    return run_scene(scene, outdir, MPI.COMM_WORLD, petsc_args)
+
+
+def run_scene(scene, outdir: Path, comm, petsc_args: list[str], progress: bool = True) -> dict:
+    """Run ``scene`` on ``comm`` and write its output into ``outdir``; returns the summary.
+
+    The effects (``treadsim.effects.decide``) pick the solver: a compliant block goes to
+    ``solvers.compliant_run``; a rigid block is solved by the reduced method (a resistance
+    table and an ODE in u) or by the full coupled transient (``solvers.rigid``).
 
     Args:
         scene: a validated ``treadsim.scene.Scene``.
         outdir: output folder (created here, after the mesh is built).
+        comm: the MPI communicator of this run.
         petsc_args: PETSc options from the command line, e.g. ``["-snes_monitor"]``.
+        progress: show a progress bar on rank 0 for runs longer than a few seconds.
 
     Raises:
-        UserError: an effect this solver does not have, or a step that cannot be taken
+        UserError: a scene the solvers cannot serve, or a step that cannot be taken
             (``StepFailure``; everything up to it is written first).
     """
     from .closures import closures_for_scene
+    from .effects import decide
     from .geometry import build_pad
+
+    wall0 = time.perf_counter()
+    closures = closures_for_scene(scene)
+    effects = decide(scene, closures)
+    if (effects["contact"]["choice"], effects["flow_factor"]["choice"]) != \
+            (closures.contact_choice, closures.flow_factor_choice):
+        scene = dataclasses.replace(scene, effects=dataclasses.replace(
+            scene.effects, contact=effects["contact"]["choice"],
+            flow_factor=effects["flow_factor"]["choice"]))
+        closures = closures_for_scene(scene)
+    if effects["block"]["choice"] == "compliant":
+        from .solvers.compliant_run import run_compliant
+
+        return run_compliant(scene, outdir, petsc_args, block_reason=effects["block"]["reason"])
+    t0, t_end = scene.time.start, scene.time.end
+    if not t0 < t_end:
+        raise SceneError("time.start", t0, f"must be < time.end ({t_end:g} s)")
+    pad = build_pad(scene.geometry, scene.numerics, comm)
+    run = _run_reduced if effects["method"]["choice"] == "reduced" else _run_full
+    return run(scene, outdir, comm, petsc_args, closures, effects, pad, wall0,
+               progress and comm.rank == 0)
+
+
+def _make_folder(outdir: Path, comm) -> None:
+    if comm.rank == 0:
+        outdir.mkdir(parents=True, exist_ok=True)
+    comm.barrier()
+
+
+class _Rows:
+    """The rows of timeseries.csv, kept and written as they come."""
+
+    def __init__(self, outdir: Path, comm, closures, p0: float, fluid_volume):
+        self.rows: list[dict] = []
+        self.table = _Table(outdir / "timeseries.csv", comm)
+        self.closures, self.p0, self.fluid_volume = closures, p0, fluid_volume
+
+    def add(self, t, u, fluid_pressure, outflow, rate, its) -> None:
+        pc = float(self.closures.contact_pressure(np.array([u]))[0])
+        area = self.closures.contact_area_ratio(np.array([u]))
+        r = {"time_s": t, "separation_m": u,
+             "contact_area_ratio": float(area[0]) if area is not None else None,
+             "contact_load_share": pc / self.p0, "fluid_pressure_pa": fluid_pressure,
+             "contact_pressure_pa": pc, "fluid_volume_m3": self.fluid_volume(u),
+             "drain_outflow_m3": outflow, "drain_outflow_rate_m3_s": rate,
+             "snes_iterations": its}
+        self.rows.append(r)
+        self.table.write(r)
+
+
+def _run_full(scene, outdir, comm, petsc_args, closures, effects, pad, wall0, progress):
+    """The coupled (p, u) transient on the mesh, adaptive BDF2 (``solvers.integrate``)."""
     from .solvers.integrate import StepFailure, Stats, integrate
     from .solvers.options import merged_options
     from .solvers.rigid import RigidFilm
     from .solvers.stepping import StepControl
 
-    comm = MPI.COMM_WORLD
-    wall0 = time.perf_counter()
-    block = _block_effect(scene)
-    closures = closures_for_scene(scene)
-    pad = build_pad(scene.geometry, scene.numerics, comm)
     options = merged_options(scene.numerics.petsc_options, petsc_args)
     film = RigidFilm(pad, closures, scene.fluid.viscosity, scene.load.nominal_pressure,
                      scene.numerics.element_degree, options)
-    if comm.rank == 0:
-        outdir.mkdir(parents=True, exist_ok=True)
-    comm.barrier()
-
+    _make_folder(outdir, comm)
     t0, t_end, u0 = scene.time.start, scene.time.end, scene.load.initial_separation
-    if not t0 < t_end:
-        from .errors import SceneError
-
-        raise SceneError("time.start", t0, f"must be < time.end ({t_end:g} s)")
-    rows: list[dict] = []
-    table = _Table(outdir / "timeseries.csv", comm)
-    snapshots = _Snapshots(outdir, film)
-    progress = _Progress(comm, t0, t_end)
     p0 = scene.load.nominal_pressure
-
-    def row(t, u, fluid_pressure, outflow, rate, its):
-        pc = float(closures.contact_pressure(np.array([u]))[0])
-        area = closures.contact_area_ratio(np.array([u]))
-        r = {"time_s": t, "separation_m": u,
-             "contact_area_ratio": float(area[0]) if area is not None else None,
-             "contact_load_share": pc / p0, "fluid_pressure_pa": fluid_pressure,
-             "contact_pressure_pa": pc, "fluid_volume_m3": film.fluid_volume(u),
-             "drain_outflow_m3": outflow, "drain_outflow_rate_m3_s": rate,
-             "snes_iterations": its}
-        rows.append(r)
-        table.write(r)
-
+    rows = _Rows(outdir, comm, closures, p0, film.fluid_volume)
+    snapshots = _Snapshots(outdir, film.V, film.pressure_field)
+    bar = _Progress(comm, t0, t_end) if progress else None
     pc0 = float(closures.contact_pressure(np.array([u0]))[0])
-    row(t0, u0, p0 - pc0, 0.0, 0.0, 0)
+    rows.add(t0, u0, p0 - pc0, 0.0, 0.0, 0)
 
     def on_step(level):
-        row(level.t, level.u, film.mean_block_pressure(), level.outflow, level.outflow_rate,
-            level.snes_iterations)
+        rows.add(level.t, level.u, film.mean_block_pressure(), level.outflow,
+                 level.outflow_rate, level.snes_iterations)
         if level.output:
             snapshots.write(level.t)
-        progress.update(level.t, level.u)
+        if bar:
+            bar.update(level.t, level.u)
 
     control = StepControl(tolerance=scene.numerics.time_tolerance)
     stats = Stats()
@@ -100,41 +141,88 @@ def run_command(scene, outdir: Path, petsc_args: list[str]) -> dict:
     except StepFailure as e:
         status, failure = "failed", e
     finally:
-        progress.stop()
+        if bar:
+            bar.stop()
         snapshots.close()
-        table.close()
+        rows.table.close()
     wall_solve = time.perf_counter() - wall0 - wall_setup
-    summary = _summary(scene, closures, block, film, rows, stats, status, failure, comm,
-                       {"setup": wall_setup, "solve": wall_solve,
-                        "total": wall_setup + wall_solve})
+    summary = _summary(scene, closures, effects["block"], film, rows.rows, stats, status,
+                       failure, comm, {"setup": wall_setup, "solve": wall_solve,
+                                       "total": wall_setup + wall_solve}, effects)
     if comm.rank == 0:
         (outdir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-        _plots(outdir, rows, closures.has_area)
+        _plots(outdir, rows.rows, closures.has_area)
     if failure is not None:
         raise failure
     return summary
 
 
-def _block_effect(scene) -> dict:
-    """The block closure: rigid, with the compliance number that would call for more."""
+def _run_reduced(scene, outdir, comm, petsc_args, closures, effects, pad, wall0, progress):
+    """The reduced rigid method: resistance table G(u) and an ODE in u (``solvers.reduced``).
+
+    The fluid pressure is ``-(du/dt) psi_u``; the outflow is the volume lost (the ODE is the
+    volume balance itself).
+    """
+    from .solvers.integrate import Stats
+    from .solvers.options import parse_command_line
+    from .solvers.reduced import ResistanceTable, integrate as integrate_ode
+
     s = scene
-    deflection = s.load.nominal_pressure * s.rubber.thickness / s.rubber.youngs_modulus
-    numbers = {"winkler_deflection_m": deflection,
-               "initial_separation_m": s.load.initial_separation}
-    if s.effects.block == "compliant":
-        raise UserError("effects.block = 'compliant' is not available yet: only the rigid "
-                        "block is implemented; set effects.block = 'rigid' or 'auto'")
-    reason = ("set in the scene" if s.effects.block == "rigid" else
-              "auto: the rigid block is the implemented closure (compliance p0 h0 / E "
-              f"= {deflection:.3g} m is reported, not modelled)")
-    return {"choice": "rigid", "reason": reason, "numbers": numbers}
+    options = dict(s.numerics.petsc_options) | parse_command_line(petsc_args)
+    table = ResistanceTable(pad, closures.flow_factor, s.numerics.element_degree, options)
+    area = comm.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(
+        dolfinx.fem.Constant(pad.mesh, 1.0) * ufl_dx(pad.mesh))), op=MPI.SUM)
+    depth_volume = sum(comm.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(
+        dolfinx.fem.Constant(pad.mesh, float(d)) * ufl_dx(pad.mesh, pad.cell_tags, tag))),
+        op=MPI.SUM) for tag, d in pad.depth.items() if d > 0)
+    volume = lambda u: u * area + depth_volume  # noqa: E731
+    _make_folder(outdir, comm)
+    wall_setup = time.perf_counter() - wall0
+    res = integrate_ode(table, closures, nominal_pressure=s.load.nominal_pressure,
+                        block_area=pad.block_area, viscosity=s.fluid.viscosity,
+                        initial_separation=s.load.initial_separation, start=s.time.start,
+                        end=s.time.end, rtol=s.numerics.time_tolerance,
+                        table_points=s.numerics.table_points, extra_times=s.time.outputs,
+                        milestones=s.time.milestones)
+    rows = _Rows(outdir, comm, closures, s.load.nominal_pressure, volume)
+    v0 = volume(s.load.initial_separation)
+
+    def block_pressure(u, rate):
+        k_b = u**3 * float(closures.flow_factor(np.array([u]))[0]) / (12 * s.fluid.viscosity)
+        return -rate * float(table(u)[1]) / (k_b * pad.block_area)
+
+    for t, u, rate in zip(res["time_s"], res["separation_m"], res["rate_m_per_s"]):
+        rows.add(float(t), float(u), block_pressure(u, rate), v0 - volume(u), -area * rate, 0)
+    rows.table.close()
+    pressure = dolfinx.fem.Function(table.V)
+    snapshots = _Snapshots(outdir, table.V, lambda: pressure)
+    for t, u, rate in zip(res["time_s"], res["separation_m"], res["rate_m_per_s"]):
+        if t in s.time.outputs:
+            table.solve(float(u))  # psi_u k_b is the table's last solution
+            k_b = u**3 * float(closures.flow_factor(np.array([u]))[0]) / (12 * s.fluid.viscosity)
+            pressure.x.array[:] = -rate / k_b * table._problem.u.x.array
+            snapshots.write(float(t))
+    snapshots.close()
+    stats = Stats(steps=int(res["steps"]), ksp_iterations=table.solves)
+    wall_solve = time.perf_counter() - wall0 - wall_setup
+    summary = _summary(s, closures, effects["block"], SimpleNamespace(dofs=table.dofs()),
+                       rows.rows, stats, "completed", None, comm,
+                       {"setup": wall_setup, "solve": wall_solve,
+                        "total": wall_setup + wall_solve}, effects)
+    summary["reduced"] = {"table_points": len(table.u_table), "resistance_solves": table.solves,
+                          "equilibrium_separation_m": res["equilibrium_separation_m"]}
+    if comm.rank == 0:
+        (outdir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        _plots(outdir, rows.rows, closures.has_area)
+    return summary
 
 
-def _effect(scene, name: str, choice: str, numbers: dict) -> dict:
-    given = getattr(scene.effects, name)
-    reason = "set in the scene" if given != "auto" else \
-        f"auto: from surface.model = {scene.surface.model!r}"
-    return {"choice": choice, "reason": reason, "numbers": numbers}
+def ufl_dx(mesh, tags=None, tag=None):
+    """The cell measure of ``mesh`` (restricted to ``tag`` of ``tags`` when given)."""
+    import ufl
+
+    dx = ufl.Measure("dx", domain=mesh, subdomain_data=tags)
+    return dx(tag) if tag is not None else dx
 
 
 def _contact(row: dict, has_area: bool) -> float:
@@ -181,19 +269,20 @@ def _versions() -> dict:
             "petsc": ".".join(map(str, PETSc.Sys.getVersion())), "numpy": np.__version__}
 
 
-def _summary(scene, closures, block, film, rows, stats, status, failure, comm, wall) -> dict:
-    described = closures.describe()
+def _summary(scene, closures, block, film, rows, stats, status, failure, comm, wall,
+             effects=None) -> dict:
+    """summary.json (DESIGN.md s. 6); ``effects`` from ``effects.decide`` (computed when None),
+    its block entry replaced by ``block``."""
+    from .effects import decide
+
+    effects = dict(effects or decide(scene, closures))
+    effects["block"] = block
     last = rows[-1]
     return {
         "status": status,
         "failure": str(failure) if failure else None,
         "scene": scene.to_dict(),
-        "effects": {
-            "contact": _effect(scene, "contact", closures.contact_choice, described),
-            "flow_factor": _effect(scene, "flow_factor", closures.flow_factor_choice,
-                                   described),
-            "block": block,
-        },
+        "effects": effects,
         "contact_measure": "area_ratio" if closures.has_area else "load_share",
         "milestones": milestones(rows, scene.time.milestones, closures.has_area),
         "final": {"time_s": last["time_s"], "separation_m": last["separation_m"],
@@ -234,13 +323,19 @@ class _Table:
 
 
 class _Snapshots:
-    """The pressure field (Pa) at output times: VTX when ADIOS2 is there, else XDMF (P1)."""
+    """The pressure field (Pa) at output times: VTX when ADIOS2 is there, else XDMF (P1).
 
-    def __init__(self, outdir: Path, film):
-        self.film = film
-        mesh = film.V.mesh
+    Args:
+        outdir: output folder.
+        V: the pressure's function space.
+        field: returns the pressure (Pa) as a Function on V.
+    """
+
+    def __init__(self, outdir: Path, V, field):
+        self.field = field
+        mesh = V.mesh
         if dolfinx.has_adios2:
-            self.p = dolfinx.fem.Function(film.V, name="pressure")
+            self.p = dolfinx.fem.Function(V, name="pressure")
             self.writer = dolfinx.io.VTXWriter(mesh.comm, outdir / "pressure.bp", [self.p],
                                                engine="BP4")
         else:
@@ -250,7 +345,8 @@ class _Snapshots:
             self.writer.write_mesh(mesh)
 
     def write(self, t: float) -> None:
-        self.p.interpolate(self.film.pressure_field())
+        """Write the pressure at time t (s)."""
+        self.p.interpolate(self.field())
         if dolfinx.has_adios2:
             self.writer.write(t)
         else:

@@ -14,8 +14,8 @@ $(STAMP): pyproject.toml tools/bootstrap
 	@touch $@
 
 demo: $(STAMP)
-	$(PY) -m treadsim mesh studies/scenes/block1.toml -o $(DEMO) --format msh,xdmf,vtu,png
-	@echo "demo results are in $(DEMO)/"
+	$(PY) -m treadsim run studies/scenes/block1.toml -o $(DEMO)/block1
+	@echo "demo: Block1 on glass in glycerol; results (timeseries.csv, summary.json, PNG plots) are in $(DEMO)/block1/"
 
 test: $(STAMP)
 	$(PY) -m pytest -q

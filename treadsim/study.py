@@ -287,13 +287,16 @@ def _resolved(scene: Scene | None, key: str, value):
 
 # --- metrics of a finished case ----------------------------------------------------------------
 
-def _interp_log_time(times, values, t):
-    """Value at time t by linear interpolation in log t (None outside the run)."""
+def _interp_log_time(times, values, t, log_values=False):
+    """Value at time t by linear interpolation in log t, and in log value when
+    ``log_values`` (power laws such as u(t)); None outside the run."""
     import numpy as np
 
     times, values = np.asarray(times, float), np.asarray(values, float)
     if len(times) == 0 or t < times[0] or t > times[-1]:
         return None
+    if log_values:
+        return float(np.exp(np.interp(math.log(t), np.log(times), np.log(values))))
     return float(np.interp(math.log(t), np.log(times), values))
 
 
@@ -308,7 +311,7 @@ def collect_metrics(metrics: list, summary: dict, series: dict) -> dict:
         elif m.name == "time_to_separation":
             v = _lookup(ms.get("separation", {}), m.argument)
         elif m.name == "separation_at":
-            v = _interp_log_time(series["time_s"], series["separation_m"], m.argument)
+            v = _interp_log_time(series["time_s"], series["separation_m"], m.argument, True)
         elif m.name == "contact_area_at":
             v = _interp_log_time(series["time_s"], series["contact_area_ratio"], m.argument)
         elif m.name == "contact_fraction_at":

@@ -1,0 +1,124 @@
+"""Studies that run: stopped and resumed, serial against mpiexec -n 2, failed cases recorded."""
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from conftest import ROOT, _env, run_cli
+
+STUDY = """
+title = "viscosity sweep of a smooth strip"
+metrics = ["time_to_separation 2 um", "separation_at 1 s", "final_separation"]
+
+[base.geometry]
+kind = "rectangle"
+length = "10 mm"
+width = "10 mm"
+drained_sides = ["x-", "x+"]
+
+[base.effects]
+block = "rigid"
+
+[base.load]
+nominal_pressure = "0.1 MPa"
+initial_separation = "50 um"
+
+[base.time]
+end = "1e3 s"
+
+[base.numerics]
+mesh_size = 0.25
+
+[[sweep]]
+key = "fluid.viscosity"
+values = VALUES
+"""
+
+
+def _study(tmp_path, values="{ log = [1e-3, 1e2, 6] }"):
+    path = tmp_path / "study.toml"
+    path.write_text(STUDY.replace("VALUES", values))
+    return path
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory):
+    """The study's rows from one uninterrupted serial run (shared by the tests below)."""
+    tmp = tmp_path_factory.mktemp("whole")
+    out = tmp / "out"
+    r = run_cli("study", _study(tmp), "-o", out)
+    assert r.returncode == 0, r.stderr
+    return _rows(out)
+
+
+def _rows(out):
+    with open(out / "results.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _numbers(rows):
+    keep = ("case_id", "fluid.viscosity", "time_to_separation_2um_s", "separation_at_1s_m",
+            "final_separation_m", "status")
+    return sorted(tuple(r[k] for k in keep) for r in rows)
+
+
+def test_invalid_case_is_recorded_failed_and_the_others_finish(tmp_path):
+    out = tmp_path / "out"
+    r = run_cli("study", _study(tmp_path, "[1e-3, -1.0, 1.0]"), "-o", out)
+    assert r.returncode == 0, r.stderr
+    rows = {r["fluid.viscosity"]: r for r in _rows(out)}
+    assert rows["-1.0"]["status"] == "failed"
+    assert rows["-1.0"]["reason"] == "fluid.viscosity = -1.0: must be > 0"
+    assert rows["0.001"]["status"] == rows["1.0"]["status"] == "done"
+    # eq. (10) for the strip: 1/u^2 - 1/u0^2 = 2 t p0 / (eta w^2), at t = 1 s, eta = 1
+    u = (1 / 50e-6**2 + 2 * 1.0 * 1e5 / (1.0 * 0.01**2)) ** -0.5
+    assert float(rows["1.0"]["separation_at_1s_m"]) == pytest.approx(u, rel=2e-3)
+    assert (out / "report.md").read_text().count("| ") > 3
+    assert (out / "histories.png").stat().st_size > 0
+
+
+def test_existing_results_need_resume(tmp_path):
+    out = tmp_path / "out"
+    assert run_cli("study", _study(tmp_path, "[1.0]"), "-o", out).returncode == 0
+    r = run_cli("study", _study(tmp_path, "[1.0]"), "-o", out)
+    assert r.returncode == 2 and "--resume" in r.stderr
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_stopped_study_resumes_to_the_uninterrupted_results(tmp_path, sig, uninterrupted):
+    study = _study(tmp_path)
+    stopped = tmp_path / "stopped"
+    proc = subprocess.Popen([sys.executable, "-m", "treadsim", "study", str(study), "-o",
+                             str(stopped)], cwd=ROOT, env=_env(), stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(stopped.glob("cases/*/result.json"))) < 2:
+        time.sleep(0.05)
+    proc.send_signal(sig)
+    proc.wait(timeout=60)
+    finished = {p: p.stat().st_mtime_ns for p in stopped.glob("cases/*/result.json")}
+    assert 2 <= len(finished) < 6, "the study must be stopped mid-run"
+    r = run_cli("study", study, "-o", stopped, "--resume")
+    assert r.returncode == 0, r.stderr
+    rows = _rows(stopped)
+    assert len(rows) == 6 and len({r["case_id"] for r in rows}) == 6
+    assert _numbers(rows) == _numbers(uninterrupted)
+    for p, mtime in finished.items():  # no finished case was computed again
+        assert p.stat().st_mtime_ns == mtime
+    assert r.stdout.count(" done in ") == 6 - len(finished)
+
+
+@pytest.mark.mpi
+def test_two_ranks_give_the_serial_results(tmp_path, uninterrupted):
+    parallel = tmp_path / "parallel"
+    r = run_cli("study", _study(tmp_path), "-o", parallel, ranks=2)
+    assert r.returncode == 0, r.stderr
+    assert _numbers(_rows(parallel)) == _numbers(uninterrupted)
+    assert {line.split("group ")[1][0] for line in r.stdout.splitlines() if "group" in line} \
+        == {"0", "1"}, "both ranks must take cases"
+    assert os.path.exists(parallel / "report.md")

@@ -55,7 +55,7 @@ class Level:
 
 @dataclass
 class Stats:
-    """Counts of a run."""
+    """Counts of a run; ``step_log`` holds (t, log-time step, "accepted" or why rejected)."""
 
     steps: int = 0
     rejected_error: int = 0

@@ -171,9 +171,9 @@ def _run_reduced(scene, outdir, comm, petsc_args, closures, effects, pad, wall0,
     options = dict(s.numerics.petsc_options) | parse_command_line(petsc_args)
     table = ResistanceTable(pad, closures.flow_factor, s.numerics.element_degree, options)
     area = comm.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(
-        dolfinx.fem.Constant(pad.mesh, 1.0) * ufl_dx(pad.mesh))), op=MPI.SUM)
+        dolfinx.fem.Constant(pad.mesh, 1.0) * _dx(pad.mesh))), op=MPI.SUM)
     depth_volume = sum(comm.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(
-        dolfinx.fem.Constant(pad.mesh, float(d)) * ufl_dx(pad.mesh, pad.cell_tags, tag))),
+        dolfinx.fem.Constant(pad.mesh, float(d)) * _dx(pad.mesh, pad.cell_tags, tag))),
         op=MPI.SUM) for tag, d in pad.depth.items() if d > 0)
     volume = lambda u: u * area + depth_volume  # noqa: E731
     _make_folder(outdir, comm)
@@ -217,7 +217,7 @@ def _run_reduced(scene, outdir, comm, petsc_args, closures, effects, pad, wall0,
     return summary
 
 
-def ufl_dx(mesh, tags=None, tag=None):
+def _dx(mesh, tags=None, tag=None):
     """The cell measure of ``mesh`` (restricted to ``tag`` of ``tags`` when given)."""
     import ufl
 

@@ -115,20 +115,17 @@ def scaling_part(mesh_size: float, degree: int, steps: int) -> None:
     film.solve(1e-6, 100.0, -1e-4 * 100.0, 1e-4, 1e-4)  # JIT and factorisation set-up
     stats = Stats()
     comm.barrier()
-    t0 = time.perf_counter()
-    count = [0]
-
-    def stop_after(level):
-        count[0] += 1
-
+    t0, c0 = time.perf_counter(), time.process_time()
     control = StepControl(tolerance=1e-4, first_step=0.2, max_step=0.2)
     t_end = 1e-6 * np.exp(0.2 * steps)
-    integrate(film, 1e-4, 1e-6, t_end, [], control, stop_after, stats)
+    integrate(film, 1e-4, 1e-6, t_end, [], control, lambda level: None, stats)
+    cpu = comm.allreduce(time.process_time() - c0, op=MPI.MAX)
     comm.barrier()
     wall = time.perf_counter() - t0
     if comm.rank == 0:
         print(json.dumps({"ranks": comm.size, "dofs": film.dofs, "steps": stats.steps,
-                          "newton_iterations": stats.snes_iterations, "wall_s": wall}))
+                          "newton_iterations": stats.snes_iterations, "wall_s": wall,
+                          "cpu_s_slowest_rank": cpu}))
 
 
 def scaling(mesh_size: float, degree: int, steps: int) -> dict:
@@ -141,7 +138,8 @@ def scaling(mesh_size: float, degree: int, steps: int) -> dict:
         done = subprocess.run(cmd, capture_output=True, text=True, cwd=ROOT, check=True)
         out[ranks] = json.loads(done.stdout.strip().splitlines()[-1])
     return {"serial": out[1], "two_ranks": out[2],
-            "speedup": out[1]["wall_s"] / out[2]["wall_s"]}
+            "speedup": out[1]["wall_s"] / out[2]["wall_s"],
+            "cpu_speedup": out[1]["cpu_s_slowest_rank"] / out[2]["cpu_s_slowest_rank"]}
 
 
 def main() -> None:
@@ -177,6 +175,9 @@ def main() -> None:
     lines.append(f"2 ranks vs 1 ({sc['serial']['dofs']} dofs, {sc['serial']['steps']} steps)  "
                  f"{sc['serial']['wall_s']:.2f} s / {sc['two_ranks']['wall_s']:.2f} s = "
                  f"{sc['speedup']:.2f}x   >= 1.5x")
+    lines.append(f"  same, CPU time of the slowest rank           "
+                 f"{sc['serial']['cpu_s_slowest_rank']:.2f} s / "
+                 f"{sc['two_ranks']['cpu_s_slowest_rank']:.2f} s = {sc['cpu_speedup']:.2f}x")
     print("\n".join(lines))
     path = Path(args.output)
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -320,8 +320,8 @@ class CompliantFilm:
     def centre_line(self, n: int = 201):
         """Points along x through the middle of the pad's bounding box, (n, 3) array, m."""
         x = self.pad.mesh.geometry.x
-        lo = self.comm.allreduce(x.min(axis=0), op=MPI.MIN)
-        hi = self.comm.allreduce(x.max(axis=0), op=MPI.MAX)
+        lo = [self.comm.allreduce(float(x[:, i].min()), op=MPI.MIN) for i in range(2)]
+        hi = [self.comm.allreduce(float(x[:, i].max()), op=MPI.MAX) for i in range(2)]
         pts = np.zeros((n, 3))
         span = hi[0] - lo[0]
         pts[:, 0] = np.linspace(lo[0] + 1e-9 * span, hi[0] - 1e-9 * span, n)

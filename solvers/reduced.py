@@ -64,9 +64,11 @@ class ResistanceTable:
         self._problem = dolfinx.fem.petsc.LinearProblem(
             self.k_scaled * ufl.inner(ufl.grad(psi), ufl.grad(v)) * dx, v * dx, bcs=[bc],
             petsc_options=opts, petsc_options_prefix="treadsim_resistance_")
-        self._total = dolfinx.fem.form(self._problem.u * dx)
+        self.psi = self._problem.u
+        """``k_b(u) psi_u`` of the last ``solve`` (m^2): the pressure is ``-(du/dt) psi / k_b``."""
+        self._total = dolfinx.fem.form(self.psi * dx)
         block_tag = pad.groups.get("blocks")
-        self._blocks = dolfinx.fem.form(self._problem.u * dx(block_tag))
+        self._blocks = dolfinx.fem.form(self.psi * dx(block_tag))
         self.solves = 0
         self.solve_time = 0.0
         self.u_table = np.zeros(0)

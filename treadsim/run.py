@@ -200,7 +200,7 @@ def _run_reduced(scene, outdir, comm, petsc_args, closures, effects, pad, wall0,
         if t in s.time.outputs:
             table.solve(float(u))  # psi_u k_b is the table's last solution
             k_b = u**3 * float(closures.flow_factor(np.array([u]))[0]) / (12 * s.fluid.viscosity)
-            pressure.x.array[:] = -rate / k_b * table._problem.u.x.array
+            pressure.x.array[:] = -rate / k_b * table.psi.x.array
             snapshots.write(float(t))
     snapshots.close()
     stats = Stats(steps=int(res["steps"]), ksp_iterations=table.solves)

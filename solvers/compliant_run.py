@@ -48,14 +48,19 @@ def block_effect(scene, film=None, reason: str | None = None) -> dict:
         "set in the scene" if s.effects.block == "compliant" else "auto"), "numbers": numbers}
 
 
-def run_compliant(scene, outdir: Path, petsc_args: list[str], *, pad=None,
-                  modulus_scale: float = 1.0, block_reason: str | None = None) -> dict:
+def run_compliant(scene, outdir: Path, petsc_args: list[str], *, comm=None, effects=None,
+                  progress: bool = True, pad=None, modulus_scale: float = 1.0,
+                  block_reason: str | None = None) -> dict:
     """Run ``scene`` with the compliant block and write its output into ``outdir``.
 
     Args:
         scene: a validated ``treadsim.scene.Scene``.
         outdir: output folder (created here, after the mesh is built).
         petsc_args: PETSc options from the command line, e.g. ``["-snes_monitor"]``.
+        comm: the run's communicator (default: the pad's, else COMM_WORLD).
+        effects: ``treadsim.effects.decide``'s answer (its block entry gets the blocks'
+            moduli added); computed when None.
+        progress: show the progress bar on rank 0 (runs longer than a few seconds).
         pad: a ``PadMesh`` to use instead of ``build_pad`` (tests).
         modulus_scale: factor on every effective modulus (tests of the stiff limit).
         block_reason: the ``reason`` of the block effect in summary.json.
@@ -74,7 +79,8 @@ def run_compliant(scene, outdir: Path, petsc_args: list[str], *, pad=None,
     from .integrate import Stats, StepFailure
     from .stepping import StepControl
 
-    comm = MPI.COMM_WORLD if pad is None else pad.mesh.comm
+    if comm is None:
+        comm = MPI.COMM_WORLD if pad is None else pad.mesh.comm
     wall0 = time.perf_counter()
     closures = closures_for_scene(scene)
     if pad is None:
@@ -102,7 +108,8 @@ def run_compliant(scene, outdir: Path, petsc_args: list[str], *, pad=None,
     profile_times = sorted(set(np.geomspace(t0, t_end, PROFILE_TIMES).tolist())
                            | {t for t in scene.time.outputs if t0 < t <= t_end})
     profiles: list = []
-    progress = rigid_run._Progress(comm, t0, t_end)
+    bar = rigid_run._Progress(comm, t0, t_end)
+    bar.on = bar.on and progress
     state = {"v0": None, "max_balance": 0.0, "min_u": math.inf}
     centre = line[len(line) // 2: len(line) // 2 + 1]
 
@@ -133,7 +140,7 @@ def run_compliant(scene, outdir: Path, petsc_args: list[str], *, pad=None,
                 profiles.append((level.t, prof))
         if level.output:
             fields.write(level.t)
-        progress.update(level.t, m["u"])
+        bar.update(level.t, m["u"])
 
     control = StepControl(tolerance=scene.numerics.time_tolerance)
     stats = Stats()
@@ -144,16 +151,19 @@ def run_compliant(scene, outdir: Path, petsc_args: list[str], *, pad=None,
     except StepFailure as e:
         status, failure = "failed", e
     finally:
-        progress.stop()
+        bar.stop()
         fields.close()
         table.close()
     wall_solve = time.perf_counter() - wall0 - wall_setup
     if not rows:
         raise failure
-    summary = rigid_run._summary(scene, closures, block_effect(scene, film, block_reason),
-                                 film, rows, stats, status, failure, comm,
-                                 {"setup": wall_setup, "solve": wall_solve,
-                                  "total": wall_setup + wall_solve})
+    block = block_effect(scene, film, block_reason)
+    if effects is not None and "block" in effects:
+        block = {**effects["block"], "choice": "compliant",
+                 "numbers": {**effects["block"].get("numbers", {}), **block["numbers"]}}
+    summary = rigid_run._summary(scene, closures, block, film, rows, stats, status, failure,
+                                 comm, {"setup": wall_setup, "solve": wall_solve,
+                                        "total": wall_setup + wall_solve}, effects)
     summary["compliant"] = {
         "max_volume_balance_error": state["max_balance"],
         "min_separation_m": state["min_u"],

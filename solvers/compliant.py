@@ -250,6 +250,36 @@ class CompliantFilm:
         return SolveResult(bool(ok), int(reason), int(snes.getIterationNumber()),
                            int(snes.getLinearSolveIterations()), float(res))
 
+    def initial_guess(self, u0: float) -> tuple[np.ndarray, float]:
+        """A guess of the consistent initial data: nodal u (m) and Lambda at E_ref (Pa).
+
+        Off the drains ``u = u0``; the plate stress from the force balance with a uniform film,
+        ``Lambda = p0 - (E_ref/h0) u0 + p_cont(u0)``; at the drains (``p = 0``) the root of
+        ``p_cont(u) - (E/h0) u = Lambda E/E_ref`` by bisection in log u (the left side falls
+        with u), so Newton starts next to the drains' sealed or open state.
+        """
+        n = len(self.W.x.array)
+        u = np.full(n, u0)
+        pc0 = float(self.closures.contact_pressure(np.array([u0]))[0])
+        lam = self.p0 - self.e_ref / self.h0 * u0 + pc0
+        v = ufl.TestFunction(self.Vu)
+        vec = dolfinx.fem.assemble_vector(dolfinx.fem.form(self.e_eff * v * self._dxv))
+        vec.scatter_reverse(dolfinx.la.InsertMode.add)
+        vec.scatter_forward()
+        e_node = vec.array[self.drain_dofs] / self.lumped_mass[self.drain_dofs]
+        target = lam * e_node / self.e_ref
+        lo = np.full(len(e_node), math.log(1e-6 * u0))
+        hi = np.full(len(e_node), math.log(10.0 * u0))
+        f = lambda lu: (self.closures.contact_pressure(np.exp(lu))  # noqa: E731
+                        - e_node / self.h0 * np.exp(lu) - target)
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            above = f(mid) > 0  # root above mid
+            lo = np.where(above, mid, lo)
+            hi = np.where(above, hi, mid)
+        u[self.drain_dofs] = np.exp(0.5 * (lo + hi))
+        return u, lam
+
     # --- derived quantities at the last solution --------------------------------------------
     @property
     def separation_nodes(self) -> np.ndarray:

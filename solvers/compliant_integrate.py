@@ -66,8 +66,8 @@ def initial_state(film, u0: float, stats: Stats):
         StepFailure: when the algebraic solve does not converge.
     """
     n = len(film.W.x.array)
-    res = film.solve(0.0, 1.0, -u0 * np.ones(n), u_scale=u0, u_guess=u0 * np.ones(n),
-                     plate_stress=film.p0)
+    guess, lam = film.initial_guess(u0)
+    res = film.solve(0.0, 1.0, -u0 * np.ones(n), u_scale=u0, u_guess=guess, plate_stress=lam)
     stats.snes_iterations += res.snes_iterations
     if not res.converged:
         raise StepFailure(

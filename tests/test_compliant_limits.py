@@ -89,3 +89,26 @@ def test_early_central_deflection_is_h0_p0_over_E_eff():
           f"ratio - 1 = {(centre - edge) / expected - 1:.3g}, u mean {seen['mean']:.6g} m")
     assert seen["mean"] > 0.95 * U0
     assert (centre - edge) == pytest.approx(expected, rel=1e-2)
+
+
+def test_soft_layer_is_the_local_balance(tmp_path):
+    """E_eff x 1e-4 (deflection ~0.8 m, far beyond the film): a regular case, the local balance
+    becomes p + p_cont(u) = Lambda = p0 everywhere."""
+    from test_compliant_modulus import compliant_scene
+
+    from treadsim.solvers.compliant_run import run_compliant
+
+    sc = compliant_scene(time={"start": 1e-9, "end": 1e4})
+    summary = run_compliant(sc, tmp_path, [], modulus_scale=1e-4)
+    assert summary["status"] == "completed"
+    assert summary["compliant"]["max_volume_balance_error"] < 1e-6
+    assert summary["compliant"]["final_plate_stress_pa"] == pytest.approx(P0, rel=1e-3)
+    import csv
+
+    with open(tmp_path / "timeseries.csv") as f:
+        rows = list(csv.DictReader(f))
+    for r in rows[1:]:
+        sigma = float(r["fluid_pressure_pa"]) + float(r["contact_pressure_pa"])
+        assert sigma == pytest.approx(P0, rel=1e-6)
+    print(f"soft limit: {summary['steps']} steps, final Lambda/p0 - 1 = "
+          f"{summary['compliant']['final_plate_stress_pa'] / P0 - 1:.3g}")

@@ -18,6 +18,8 @@ nodes are exact and the mass is lumped (DESIGN.md s. 7):
     layer (W rows):   [P + p_cont(u)/p0 - Lambda/p0 - kappa u/u_s] / (1 + kappa) = 0
     force (G row):    [int_blocks (p + p_cont) dA + int_channels p dA] / F_N - 1 = 0
 
+A smooth pair (no contact law) gets ``WallContact``, a stiff wall at ``u ~ 1 nm`` that stands in
+for ``u >= 0`` where the layer's edges close.
 In resolved channels the rubber is the channel floor: the same layer balance holds with
 ``E_eff = E`` and ``h = u + d`` (``u`` is the separation the floor would have without the
 channel; the contact it implies there is not counted in the force balance).
@@ -48,6 +50,44 @@ COMPLIANT_DEFAULTS = {"snes_linesearch_type": "bt", "snes_max_it": 40}
 """Over ``options.DEFAULTS``: a backtracking line search for the stiff contact law."""
 
 VERTEX = {"quadrature_rule": "vertex", "quadrature_degree": 1}
+
+WALL_SEPARATION = 1e-9
+"""u_wall, m: the separation where the wall of a smooth pair carries p0 (``WallContact``)."""
+
+
+class WallContact:
+    """The contact of a smooth pair for a compliant layer: ``p0 exp(1 - u / u_wall)``, Pa.
+
+    A smooth pair has no contact law, but a soft layer's edges close (``p = 0`` there, so the
+    layer pushes the surface down to the substrate). This stiff wall stands in for the
+    constraint ``u >= 0`` and its reaction; it is negligible above a few ``u_wall`` and the
+    sealed edges sit at about ``u_wall``. Wraps the scene's ``Closures``; the flow factor and
+    the (absent) contact area are the scene's.
+    """
+
+    def __init__(self, closures, nominal_pressure: float, wall: float = WALL_SEPARATION):
+        self._c, self.p0, self.wall = closures, float(nominal_pressure), float(wall)
+        self.contact_choice = "wall"
+        self.flow_factor_choice = closures.flow_factor_choice
+        self.has_area = closures.has_area
+
+    def contact_pressure(self, u):
+        return self.p0 * np.exp(1.0 - np.asarray(u, dtype=float) / self.wall)
+
+    def contact_pressure_derivative(self, u):
+        return -self.contact_pressure(u) / self.wall
+
+    def contact_area_ratio(self, u):
+        return self._c.contact_area_ratio(u)
+
+    def flow_factor(self, u):
+        return self._c.flow_factor(u)
+
+    def flow_factor_derivative(self, u):
+        return self._c.flow_factor_derivative(u)
+
+    def describe(self) -> dict:
+        return self._c.describe() | {"compliant_wall_separation_m": self.wall}
 
 
 @dataclass
@@ -82,7 +122,10 @@ class CompliantFilm:
     def __init__(self, pad, closures, viscosity: float, nominal_pressure: float,
                  youngs_modulus: float, thickness: float, petsc_options: dict,
                  modulus_scale: float = 1.0):
-        self.pad, self.closures = pad, closures
+        self.pad = pad
+        if closures.contact_choice == "none":
+            closures = WallContact(closures, nominal_pressure)
+        self.closures = closures
         self.eta, self.p0, self.h0 = float(viscosity), float(nominal_pressure), float(thickness)
         mesh = pad.mesh
         self.comm = mesh.comm

@@ -59,8 +59,9 @@ def field_error(comm, history: History, h: float, u_new: np.ndarray, mass: np.nd
     return math.sqrt(sums[0] / sums[1])
 
 
-def initial_state(film, u0: float, stats: Stats):
-    """Consistent initial data for a film of separation ``u0`` (m); returns the nodal u.
+def initial_state(film, u0: float, stats: Stats, t0: float = 0.0):
+    """Consistent initial data for a film of separation ``u0`` (m) at ``t0`` (s); returns the
+    nodal u.
 
     Raises:
         StepFailure: when the algebraic solve does not converge.
@@ -71,10 +72,10 @@ def initial_state(film, u0: float, stats: Stats):
     stats.snes_iterations += res.snes_iterations
     if not res.converged:
         raise StepFailure(
-            f"no consistent initial state at u = {u0:.6g} m (scaled residual "
-            f"{res.residual:.3g}, SNES reason {res.reason}): the layer cannot carry the load "
-            f"with the drains at p = 0; check load.nominal_pressure against the contact law, "
-            f"or try '-- -snes_monitor'")
+            f"no consistent initial state at t = {t0:.6g} s, u = {u0:.6g} m (scaled residual "
+            f"{res.residual:.3g}, SNES reason {res.reason}): check load.nominal_pressure "
+            f"against the contact law and load.initial_separation, allow more Newton "
+            f"iterations ('-- -snes_max_it 80'), or try '-- -snes_monitor'")
     return film.separation_nodes.copy()
 
 
@@ -96,7 +97,7 @@ def integrate_compliant(film, u0: float, t0: float, t_end: float, outputs: list[
     comm = film.comm
     targets = sorted({t for t in outputs if t0 < t < t_end} | {t_end})
     out_set = set(outputs)
-    u_init = initial_state(film, u0, stats)
+    u_init = initial_state(film, u0, stats, t0)
     hist, outflow = History(), History()
     hist.push(math.log(t0), u_init)
     outflow.push(math.log(t0), 0.0)

@@ -168,7 +168,8 @@ def run_compliant(scene, outdir: Path, petsc_args: list[str], *, comm=None, effe
         "max_volume_balance_error": state["max_balance"],
         "min_separation_m": state["min_u"],
         "final_plate_stress_pa": rows[-1]["plate_stress_pa"],
-        "fields": fields.name, "centre_line_png": "centre_line.png"}
+        "fields": fields.name, "centre_line_png": "centre_line.png",
+        "wall_separation_m": getattr(film.closures, "wall", None)}
     if comm.rank == 0:
         (outdir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         rigid_run._plots(outdir, rows, closures.has_area)

@@ -48,19 +48,56 @@ def test_run_writes_the_compliant_outputs(tmp_path):
     assert summary["milestones"]["separation"]["1e-06"] > 0
 
 
-def test_edges_closing_on_a_smooth_surface_fail_with_one_line(tmp_path):
-    """A smooth pair has no contact law: the soft layer's edges close (u -> 0 at p = 0) and no
-    step is possible. One line, the time and what to try; the steps so far are written."""
+def test_smooth_soft_layer_seals_its_edges_on_the_wall(tmp_path):
+    """A smooth pair has no contact law: the soft layer's edges close (u -> 0 at p = 0) onto
+    the solver's wall (u_wall = 1 nm) instead of failing; the pocket stays trapped."""
     scene = tmp_path / "s.toml"
     scene.write_text(SCENE.format(surface='model = "smooth"'))
     proc = run_cli("run", scene, "-o", tmp_path / "out")
-    assert proc.returncode != 0
-    lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
-    assert len(lines) == 1, proc.stderr[-2000:]
-    assert "no time step possible at t =" in lines[0]
-    assert "contact law" in lines[0]
-    with open(tmp_path / "out" / "timeseries.csv") as f:
-        rows = list(csv.DictReader(f))
-    assert len(rows) > 10
+    assert proc.returncode == 0, proc.stderr[-2000:]
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
-    assert summary["status"] == "failed"
+    assert summary["status"] == "completed"
+    assert summary["compliant"]["wall_separation_m"] == 1e-9
+    assert 0.9e-9 < summary["compliant"]["min_separation_m"] < 3e-9
+    with open(tmp_path / "out" / "timeseries.csv") as f:
+        last = list(csv.DictReader(f))[-1]
+    assert float(last["max_separation_m"]) > 100 * float(last["min_separation_m"])
+
+
+def test_a_step_that_cannot_be_taken_is_one_line_with_the_output_on_disk(tmp_path, monkeypatch):
+    """From the 40th solve on, every solve fails: the step is cut to the smallest step, then the
+    run stops with one line (time, min u, residual, SNES reason, what to try) and everything
+    up to it is written (timeseries.csv, summary.json with status failed, plots)."""
+    from test_compliant_modulus import compliant_scene
+
+    from treadsim.solvers import compliant
+    from treadsim.solvers.compliant_run import run_compliant
+    from treadsim.solvers.integrate import StepFailure
+
+    real = compliant.CompliantFilm.solve
+    calls = {"n": 0}
+
+    def failing(self, *args, **kwargs):
+        calls["n"] += 1
+        res = real(self, *args, **kwargs)
+        if calls["n"] >= 40:
+            res.converged, res.reason = False, -5
+        return res
+
+    monkeypatch.setattr(compliant.CompliantFilm, "solve", failing)
+    sc = compliant_scene(time={"start": 1e-9, "end": 1e4})
+    try:
+        run_compliant(sc, tmp_path, [])
+    except StepFailure as e:
+        message = str(e)
+    else:
+        raise AssertionError("the run did not fail")
+    assert "\n" not in message
+    assert message.startswith("no time step possible at t = ")
+    assert "SNES reason -5" in message and "try" in message
+    with open(tmp_path / "timeseries.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) >= 30
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["failure"] == message
+    assert (tmp_path / "centre_line.png").exists() and (tmp_path / "separation.png").exists()

@@ -7,13 +7,17 @@
 FROM debian:sid
 
 ARG DEBIAN_FRONTEND=noninteractive
-# Debian's Open MPI refuses to run as root (the container's user) without the first two.
+# Debian's Open MPI refuses to run as root (the container's user) without the two
+# OMPI_ALLOW_RUN_AS_ROOT*; mpi_yield_when_idle makes waiting ranks yield the CPU (under
+# --cpus or on a shared host there are fewer free cores than Open MPI counts, and spinning
+# ranks then starve each other).
 ENV LANG=C.UTF-8 \
     MPLBACKEND=Agg \
     PIP_ROOT_USER_ACTION=ignore \
     OMPI_ALLOW_RUN_AS_ROOT=1 \
     OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 \
-    OMPI_MCA_rmaps_base_oversubscribe=1
+    OMPI_MCA_rmaps_base_oversubscribe=1 \
+    OMPI_MCA_mpi_yield_when_idle=1
 
 # Open MPI is Debian's default MPI (mpi-default-bin): the one python3-mpi4py, PETSc and dolfinx
 # are built against. Do not add mpich: it would compete for /usr/bin/mpiexec.

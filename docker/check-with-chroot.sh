@@ -89,7 +89,7 @@ in_chroot() {
   env -i HOME=/root PATH=/usr/local/sbin:/usr/local/bin:/usr/sbin:/usr/bin:/sbin:/bin \
     LANG=C.UTF-8 MPLBACKEND=Agg PIP_ROOT_USER_ACTION=ignore \
     OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1 \
-    OMPI_MCA_rmaps_base_oversubscribe=1 \
+    OMPI_MCA_rmaps_base_oversubscribe=1 OMPI_MCA_mpi_yield_when_idle=1 \
     nice -n "$NICE" chroot "$ROOT" /bin/sh -c "cd /work && $1"
 }
 

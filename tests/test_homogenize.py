@@ -13,9 +13,12 @@ def test_parallel_grooves_reproduce_the_layered_closed_form(contrast):
     assert cell.channel_fraction == pytest.approx(0.6 / 4, rel=1e-12)
     across, along = cell.solve(contrast)
     f = 0.15
-    assert across == pytest.approx(1 / ((1 - f) + f / contrast), rel=1e-9)
-    assert along == pytest.approx((1 - f) + f * contrast, rel=1e-9)
-    assert (across, along) == pytest.approx(grooves_closed_form(f, contrast), rel=1e-9)
+    # exact for P1 on a mesh that follows the grooves: only round-off, which grows with the
+    # contrast (Debian's MUMPS/BLAS: 1.1e-9 at 1e7)
+    rel = 1e-8
+    assert across == pytest.approx(1 / ((1 - f) + f / contrast), rel=rel)
+    assert along == pytest.approx((1 - f) + f * contrast, rel=rel)
+    assert (across, along) == pytest.approx(grooves_closed_form(f, contrast), rel=rel)
 
 
 @pytest.mark.parametrize("kind", ["grid", "hexagons"])

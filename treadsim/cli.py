@@ -116,9 +116,14 @@ def _run(args, petsc_args: list[str]) -> None:
 
 
 def _rank() -> int:
-    """This process's MPI rank (0 when MPI was never started), so errors print once."""
+    """This process's MPI rank, so that errors print once: from mpi4py when it has started,
+    else from the launcher's environment (MPICH's PMI_RANK, Open MPI's OMPI_COMM_WORLD_RANK)."""
+    import os
+
     mpi = sys.modules.get("mpi4py.MPI")
-    return mpi.COMM_WORLD.rank if mpi is not None and mpi.Is_initialized() else 0
+    if mpi is not None and mpi.Is_initialized():
+        return mpi.COMM_WORLD.rank
+    return int(os.environ.get("PMI_RANK", os.environ.get("OMPI_COMM_WORLD_RANK", "0")))
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -68,7 +68,8 @@ def run_scene(scene, outdir: Path, comm, petsc_args: list[str], progress: bool =
     if effects["block"]["choice"] == "compliant":
         from .solvers.compliant_run import run_compliant
 
-        return run_compliant(scene, outdir, petsc_args, block_reason=effects["block"]["reason"])
+        return run_compliant(scene, outdir, petsc_args, comm=comm, effects=effects,
+                             progress=progress)
     t0, t_end = scene.time.start, scene.time.end
     if not t0 < t_end:
         raise SceneError("time.start", t0, f"must be < time.end ({t_end:g} s)")

@@ -100,3 +100,14 @@ def test_scene_reference_doc_is_current():
 
     assert (ROOT / "docs" / "scene.md").read_text() == reference_markdown(), \
         "regenerate: python -m treadsim.scene > docs/scene.md"
+
+
+def test_bad_scene_under_two_ranks_is_one_line_exit_2(tmp_path):
+    from conftest import run_cli
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[geometry]\nkind = "rectangle"\nlength = -1\nwidth = 1\n')
+    r = run_cli("run", bad, "-o", tmp_path / "out", ranks=2)
+    assert r.returncode == 2
+    assert r.stderr.strip().splitlines() == ["treadsim run: error: geometry.length = -1: must be > 0"]
+    assert not (tmp_path / "out").exists()

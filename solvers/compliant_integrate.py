@@ -20,7 +20,8 @@ import numpy as np
 from treadsim.fem import MPI
 
 from .integrate import Stats, StepFailure
-from .stepping import History, StepControl, bdf_coefficients, bdf_rest, next_step, predict
+from .stepping import (History, StepControl, bdf_coefficients, bdf_rest, error_gap, next_step,
+                       predict, step_towards)
 
 
 @dataclass
@@ -46,13 +47,7 @@ def field_error(comm, history: History, h: float, u_new: np.ndarray, mass: np.nd
                 n_owned: int) -> float:
     """Relative local error of the step to ``u_new``: the area-weighted rms over the owned
     nodes of |error| / u (a node that seals does not stall the whole pad, as a max would)."""
-    gap = np.abs(u_new[:n_owned] - predict(history, h)[:n_owned])
-    if len(history.u) == 3:
-        h1 = history.tau[-1] - history.tau[-2]
-        h2 = history.tau[-2] - history.tau[-3]
-        cc = h * h * (h + h1) ** 2 / (6 * (2 * h + h1))
-        cp = h * (h + h1) * (h + h1 + h2) / 6
-        gap *= cc / (cc + cp)
+    gap = error_gap(history, h, u_new)[:n_owned]
     m = mass[:n_owned]
     sums = comm.allreduce(np.array([float(np.sum(m * (gap / u_new[:n_owned]) ** 2)),
                                     float(np.sum(m))]), op=MPI.SUM)
@@ -108,11 +103,7 @@ def integrate_compliant(film, u0: float, t0: float, t_end: float, outputs: list[
     tau = math.log(t0)
     while targets:
         target = targets[0]
-        tau_target = math.log(target)
-        hit = tau + 1.05 * h >= tau_target
-        h_try = tau_target - tau if hit else h
-        if not hit and tau + 2 * h > tau_target:
-            h_try = (tau_target - tau) / 2  # two even steps, not a step and a sliver
+        h_try, hit = step_towards(tau, h, math.log(target))
         t_new = target if hit else math.exp(tau + h_try)
         c, _ = bdf_coefficients(hist, h_try)
         u_n = hist.u[-1]
@@ -150,7 +141,7 @@ def integrate_compliant(film, u0: float, t0: float, t_end: float, outputs: list[
             continue
         rate = film.drain_outflow_rate()
         out_new = (t_new * rate - bdf_rest(c, outflow.u)) / c[0]
-        tau = tau_target if hit else tau + h_try
+        tau = math.log(target) if hit else tau + h_try
         hist.push(tau, u_new)
         outflow.push(tau, out_new)
         saved = (film.P.x.array.copy(), film.W.x.array.copy(), film.G.x.array.copy())

@@ -10,7 +10,6 @@ extremes, the plate stress and the volume balance. The physics is in ``compliant
 
 from __future__ import annotations
 
-import csv
 import json
 import math
 import time
@@ -102,7 +101,8 @@ def run_compliant(scene, outdir: Path, petsc_args: list[str], *, comm=None, effe
         raise SceneError("time.start", t0, f"must be < time.end ({t_end:g} s)")
     p0 = scene.load.nominal_pressure
     rows: list[dict] = []
-    table = _Table(outdir / "timeseries.csv", comm, rigid_run.COLUMNS + COLUMNS_EXTRA)
+    table = rigid_run.TimeseriesTable(outdir / "timeseries.csv", comm,
+                                      rigid_run.COLUMNS + COLUMNS_EXTRA)
     fields = _Fields(outdir, film)
     line = film.centre_line()
     profile_times = sorted(set(np.geomspace(t0, t_end, PROFILE_TIMES).tolist())
@@ -177,27 +177,6 @@ def run_compliant(scene, outdir: Path, petsc_args: list[str], *, comm=None, effe
     if failure is not None:
         raise failure
     return summary
-
-
-class _Table:
-    """timeseries.csv, one row per accepted step, flushed at once (rank 0)."""
-
-    def __init__(self, path: Path, comm, columns):
-        self.file = open(path, "w", newline="") if comm.rank == 0 else None
-        if self.file:
-            self.writer = csv.DictWriter(self.file, columns)
-            self.writer.writeheader()
-
-    def write(self, row: dict) -> None:
-        if self.file:
-            self.writer.writerow({k: "" if v is None else repr(float(v))
-                                  if isinstance(v, (float, np.floating)) else v
-                                  for k, v in row.items()})
-            self.file.flush()
-
-    def close(self) -> None:
-        if self.file:
-            self.file.close()
 
 
 class _Fields:

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from treadsim.errors import UserError
 
 from .stepping import (History, StepControl, bdf_coefficients, bdf_rest, error_estimate,
-                       error_order, next_step, predict)
+                       error_order, next_step, predict, step_towards)
 
 
 _ADVICE = {
@@ -97,11 +97,7 @@ def integrate(film, u0: float, t0: float, t_end: float, outputs: list[float],
     tau = math.log(t0)
     while targets:
         target = targets[0]
-        tau_target = math.log(target)
-        hit = tau + 1.05 * h >= tau_target
-        h_try = tau_target - tau if hit else h
-        if not hit and tau + 2 * h > tau_target:
-            h_try = (tau_target - tau) / 2  # two even steps, not a step and a sliver
+        h_try, hit = step_towards(tau, h, math.log(target))
         t_new = target if hit else math.exp(tau + h_try)
         c, _ = bdf_coefficients(hist, h_try)
         u_n = hist.u[-1]
@@ -136,7 +132,7 @@ def integrate(film, u0: float, t0: float, t_end: float, outputs: list[float],
             continue
         rate = film.drain_outflow_rate()
         out_new = (t_new * rate - bdf_rest(c, outflow.u)) / c[0]
-        tau = tau_target if hit else tau + h_try
+        tau = math.log(target) if hit else tau + h_try
         hist.push(tau, res.separation)
         outflow.push(tau, out_new)
         saved_p = film.P.x.array.copy()

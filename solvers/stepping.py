@@ -46,6 +46,17 @@ class History:
         self.u = (self.u + [u])[-3:]
 
 
+def step_towards(tau: float, h: float, tau_target: float) -> tuple[float, bool]:
+    """The step to try from ``tau`` with a wanted step ``h`` towards the next target time:
+    ``(step, hits_target)``. A step within 5 % of the target lands on it; one that would
+    leave less than a step to go is halved into two even steps (no sliver)."""
+    if tau + 1.05 * h >= tau_target:
+        return tau_target - tau, True
+    if tau + 2 * h > tau_target:
+        return (tau_target - tau) / 2, False
+    return h, False
+
+
 def bdf_coefficients(history: History, h: float) -> tuple[list[float], int]:
     """BDF weights of a step ``h``: ``du/dtau = c[0] u_new + c[1] u_n + c[2] u_n-1``.
 
@@ -86,14 +97,21 @@ def error_estimate(history: History, h: float, u_new: float) -> float:
     predictor (Cc, Cp: the error constants of corrector and predictor for these steps).
     With fewer levels the whole gap to the lower-order predictor is taken (an upper bound).
     """
+    return error_gap(history, h, u_new) / abs(u_new)
+
+
+def error_gap(history: History, h: float, u_new):
+    """Estimated local error of the step to ``u_new`` (same unit and shape: a number or a
+    numpy array of nodal values): ``Cc / (Cc + Cp)`` of the gap to the predictor with three
+    levels, the whole gap with fewer."""
     gap = abs(u_new - predict(history, h))
     if len(history.u) == 3:
         h1 = history.tau[-1] - history.tau[-2]
         h2 = history.tau[-2] - history.tau[-3]
         cc = h * h * (h + h1) ** 2 / (6 * (2 * h + h1))
         cp = h * (h + h1) * (h + h1 + h2) / 6
-        gap *= cc / (cc + cp)
-    return gap / abs(u_new)
+        gap = gap * (cc / (cc + cp))
+    return gap
 
 
 def error_order(history: History) -> int:

@@ -90,7 +90,7 @@ class _Rows:
 
     def __init__(self, outdir: Path, comm, closures, p0: float, fluid_volume):
         self.rows: list[dict] = []
-        self.table = _Table(outdir / "timeseries.csv", comm)
+        self.table = TimeseriesTable(outdir / "timeseries.csv", comm)
         self.closures, self.p0, self.fluid_volume = closures, p0, fluid_volume
 
     def add(self, t, u, fluid_pressure, outflow, rate, its) -> None:
@@ -302,13 +302,13 @@ def _summary(scene, closures, block, film, rows, stats, status, failure, comm, w
     }
 
 
-class _Table:
+class TimeseriesTable:
     """timeseries.csv, one row per accepted step, flushed at once (rank 0)."""
 
-    def __init__(self, path: Path, comm):
+    def __init__(self, path: Path, comm, columns=COLUMNS):
         self.file = open(path, "w", newline="") if comm.rank == 0 else None
         if self.file:
-            self.writer = csv.DictWriter(self.file, COLUMNS)
+            self.writer = csv.DictWriter(self.file, columns)
             self.writer.writeheader()
 
     def write(self, row: dict) -> None:

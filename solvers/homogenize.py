@@ -15,6 +15,12 @@ function of the contrast ``r = k_c / k_b`` only.
 Closed form for parallel grooves of area fraction ``f = w / pitch`` (a layered medium): across
 the grooves the harmonic mean ``1 / ((1 - f) + f / r)``, along them the arithmetic mean
 ``(1 - f) + f r``.
+
+In the squeeze-out the channels are deep (``r`` up to 1e4 and more near contact), the regime
+of double porosity: the tensor carries the fluid along the network, but the fluid must first
+leave each sub-block. ``HomogenizedLevel.local_mean_psi`` is that second resistance, the mean
+of ``-Lap psi = 1`` over one sub-block with ``psi = 0`` at its channels, added to the pad's
+resistance (``solvers.reduced``); at low contrast it over-counts by O((pitch / block)^2).
 """
 
 from __future__ import annotations
@@ -158,3 +164,76 @@ class CellProblem:
             flux = dolfinx.fem.assemble_scalar(dolfinx.fem.form(self.k * P.dx(axis) * self._dx))
             result.append(flux / (self.lx * self.ly))
         return result[0], result[1]
+
+
+CELL_OF_KIND = {"grooves": "grooves", "grid": "grid", "hexpad": "hexagons"}
+"""The period of a level of each pad kind: parallel grooves, a square grid, hexagonal cells."""
+
+
+class HomogenizedLevel:
+    """A homogenized channel level inside the blocks: its effective film conductance in units
+    of the blocks' own ``k_b(u) = u^3 phi_p(u) / (12 eta)``, as a function of u (m).
+
+    Args:
+        geometry_kind: ``grooves``, ``grid`` or ``hexpad`` (sets the period, ``CELL_OF_KIND``).
+        level: the ``treadsim.scene.Level`` (pitch, channel_width, channel_depth).
+        flow_factor: ``phi_p(h)``, vectorised.
+        fraction: the channels' area fraction in the blocks (grooves: as laid out, n - 1
+            channels in a block, rather than the infinite lattice's width / pitch).
+    """
+
+    def __init__(self, geometry_kind: str, level, flow_factor, elements_across_channel: int = 4,
+                 fraction: float | None = None):
+        self.kind = CELL_OF_KIND[geometry_kind]
+        self.depth, self.flow_factor = level.channel_depth, flow_factor
+        b = level.pitch - level.channel_width  # a sub-block's width (flat to flat)
+        if self.kind == "grooves":
+            self.cell = None
+            self.fraction = fraction if fraction is not None else level.channel_width / level.pitch
+            self.local_mean_psi = b * b / 12.0
+        else:
+            self.cell = CellProblem(self.kind, level.pitch, level.channel_width,
+                                    elements_across_channel)
+            self.fraction = float(self.cell.channel_fraction)
+            # square: Saint-Venant's 0.0351442 b^2; hexagon: the disc of the same area, R^2/8
+            self.local_mean_psi = 0.0351442 * b * b if self.kind == "grid" else \
+                (math.sqrt(3.0) / 2.0 * b * b / math.pi) / 8.0
+        """<psi> (m^2) of one sub-block drained into its own channels: the fluid's path from a
+        sub-block's middle to the channel network, which the averaged tensor leaves out."""
+
+    def contrast(self, u: float) -> float:
+        """k_c / k_b at separation u: ``((u + d)/u)^3 phi_p(u + d) / phi_p(u)``."""
+        phi = self.flow_factor(np.array([u, u + self.depth]))
+        return ((u + self.depth) / u) ** 3 * float(phi[1]) / float(phi[0])
+
+    def conductance(self, u: float) -> tuple[float, float]:
+        """``(K_xx, K_yy) / k_b(u)`` of the blocks that hold this level."""
+        r = self.contrast(u)
+        if self.cell is None:
+            return grooves_closed_form(self.fraction, r)
+        return self.cell.solve(r)
+
+
+def homogenized_level(geometry, flow_factor) -> HomogenizedLevel | None:
+    """The scene's homogenized level (the finest levels only; at most one), or None."""
+    from treadsim.errors import SceneError
+
+    found = [(i, lv) for i, lv in enumerate(geometry.levels, 1) if lv.treatment == "homogenized"]
+    if not found:
+        return None
+    if len(found) > 1:
+        i = found[1][0]
+        raise SceneError(f"geometry.levels[{i}].treatment", "homogenized",
+                         "only one level can be homogenized (so far); make the finer ones absent")
+    index, level = found[0]
+    fraction = None
+    if geometry.kind == "grooves":  # the channels' share of the blocks the layout really makes
+        from treadsim.geometry.rectilinear import split
+
+        length = geometry.length
+        for i, lv in enumerate(geometry.levels[:index], 1):
+            n, block = split(length, lv.pitch, lv.channel_width, f"geometry.levels[{i}].pitch", i)
+            if i < index:
+                length = block
+        fraction = (n - 1) * level.channel_width / length
+    return HomogenizedLevel(geometry.kind, level, flow_factor, fraction=fraction)

@@ -33,25 +33,31 @@ class ResistanceTable:
         flow_factor: ``phi_p(h)``, vectorised (dimensionless).
         degree: Lagrange degree of ``psi``.
         petsc_options: options of the linear solve (MUMPS LU by default).
+        homogenized: a ``solvers.homogenize.HomogenizedLevel`` whose effective conductance
+            tensor replaces the blocks' (None: no homogenized level).
     """
 
-    def __init__(self, pad, flow_factor, degree: int = 1, petsc_options: dict | None = None):
+    def __init__(self, pad, flow_factor, degree: int = 1, petsc_options: dict | None = None,
+                 homogenized=None):
         import ufl
 
-        self.pad, self.flow_factor = pad, flow_factor
+        self.pad, self.flow_factor, self.homogenized = pad, flow_factor, homogenized
         mesh = pad.mesh
         tdim = mesh.topology.dim
         fdim = tdim - 1
         self.V = dolfinx.fem.functionspace(mesh, ("Lagrange", degree))
         Q = dolfinx.fem.functionspace(mesh, ("DG", 0))
-        self.k_scaled = dolfinx.fem.Function(Q)  # k_u / k_b(u) per cell
+        self.k_xx = dolfinx.fem.Function(Q)  # K_xx / k_b(u) per cell
+        self.k_yy = dolfinx.fem.Function(Q)  # K_yy / k_b(u) per cell
         ncells = mesh.topology.index_map(tdim).size_local + mesh.topology.index_map(tdim).num_ghosts
         depth = np.zeros(ncells)
         for tag, d in pad.depth.items():
             depth[pad.cell_tags.find(tag)] = d
         self.cell_depth = depth
-        self.resolved = bool(np.any(depth > 0)) or mesh.comm.allreduce(
-            bool(np.any(depth > 0)), op=MPI.LOR)
+        self.block_cells = pad.cell_tags.find(pad.groups["blocks"])
+        self.resolved = mesh.comm.allreduce(bool(np.any(depth > 0)), op=MPI.LOR) or \
+            homogenized is not None
+        """Whether G depends on u (resolved channels or a homogenized level)."""
         mesh.topology.create_connectivity(fdim, tdim)
         facets = np.concatenate([pad.facet_tags.find(t) for t in pad.drain_tags()] or
                                 [np.zeros(0, dtype=np.int32)])
@@ -62,7 +68,8 @@ class ResistanceTable:
         opts = {"ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": "mumps"}
         opts |= petsc_options or {}
         self._problem = dolfinx.fem.petsc.LinearProblem(
-            self.k_scaled * ufl.inner(ufl.grad(psi), ufl.grad(v)) * dx, v * dx, bcs=[bc],
+            (self.k_xx * psi.dx(0) * v.dx(0) + self.k_yy * psi.dx(1) * v.dx(1)) * dx, v * dx,
+            bcs=[bc],
             petsc_options=opts, petsc_options_prefix="treadsim_resistance_")
         self.psi = self._problem.u
         """``k_b(u) psi_u`` of the last ``solve`` (m^2): the pressure is ``-(du/dt) psi / k_b``."""
@@ -83,7 +90,12 @@ class ResistanceTable:
         t0 = time.perf_counter()
         d = self.cell_depth
         ratio = ((u + d) / u) ** 3 * self.flow_factor(u + d) / self.flow_factor(np.array([u]))[0]
-        self.k_scaled.x.array[:] = ratio
+        self.k_xx.x.array[:] = ratio
+        self.k_yy.x.array[:] = ratio
+        if self.homogenized is not None:
+            kxx, kyy = self.homogenized.conductance(u)
+            self.k_xx.x.array[self.block_cells] *= kxx
+            self.k_yy.x.array[self.block_cells] *= kyy
         self._problem.solve()
         ksp = self._problem.solver
         if ksp.getConvergedReason() <= 0:
@@ -92,6 +104,10 @@ class ResistanceTable:
         comm = self.pad.mesh.comm
         total = comm.allreduce(dolfinx.fem.assemble_scalar(self._total), op=MPI.SUM)
         blocks = comm.allreduce(dolfinx.fem.assemble_scalar(self._blocks), op=MPI.SUM)
+        if self.homogenized is not None:  # each sub-block drains into its channels first
+            h = self.homogenized
+            local = h.local_mean_psi * (1.0 - h.fraction) * self.pad.block_area
+            total, blocks = total + local, blocks + local
         self.solves += 1
         self.solve_time += time.perf_counter() - t0
         return float(total), float(blocks)
@@ -133,6 +149,22 @@ class ResistanceTable:
         return float(max(errs))
 
 
+PHI_FLOOR = 1e-6
+"""Flow factors below this count as a stopped flow (Bruggeman's phi_p = 0 past A/A0 = 0.42)."""
+
+
+def flow_stop_separation(flow_factor, initial_separation: float) -> float | None:
+    """The separation (m) below which the flow factor is under ``PHI_FLOOR``: where the
+    contact percolates and the film is trapped (None when phi_p stays above it)."""
+    from scipy.optimize import brentq
+
+    f = lambda lu: float(flow_factor(np.array([math.exp(lu)]))[0]) - PHI_FLOOR  # noqa: E731
+    lo, hi = math.log(1e-12), math.log(initial_separation)
+    if f(lo) > 0 or f(hi) <= 0:
+        return None
+    return math.exp(brentq(f, lo, hi, xtol=1e-10))
+
+
 def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, block_area: float,
               viscosity: float, initial_separation: float, start: float, end: float,
               rtol: float, table_points: int, samples_per_decade: int = 20,
@@ -157,9 +189,12 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
     u_high = 1.05 * (u_eq if opening else initial_separation)
     u_low = (0.999 * initial_separation) if opening else \
         (0.98 * u_eq if u_eq is not None else initial_separation * 1e-3)
+    u_stop = flow_stop_separation(phi, initial_separation)
+    if u_stop is not None:  # the contact percolates first: the film is trapped above u_stop
+        u_low = max(u_low, u_stop)
 
     def rate(u):
-        g, _ = table(u)
+        g, _ = table(max(u, table.u_table[0]))  # below a trapped film's floor phi_p ~ 0
         return -(load - block_area * p_cont(np.array([u]))[0]) * u**3 * phi(np.array([u]))[0] \
             / (12.0 * viscosity * g)
 
@@ -176,7 +211,8 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
     marks = [(lambda mm: (lambda s, y: y[0] - math.log(mm)))(m) for m in milestones]
     while True:
         events = list(marks)
-        if table.resolved:  # stop at the table's lower end, extend it, go on
+        at_stop = u_stop is not None and table.u_table[0] <= u_stop * (1 + 1e-9)
+        if table.resolved and not at_stop:  # stop at the table's lower end, extend it, go on
             floor = math.log(table.u_table[0] * 1.0001)
             events.append(lambda s, y: y[0] - floor)
             events[-1].terminal, events[-1].direction = True, -1
@@ -186,7 +222,9 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
         if sol.status < 0:
             raise RuntimeError(f"ODE integration failed: {sol.message}")
         if sol.status == 1:
-            table.build(table.u_table[0] * 1e-2, u_high, table_points + len(table.u_table) // 2)
+            lower = table.u_table[0] * 1e-2 if u_stop is None else \
+                max(table.u_table[0] * 1e-2, u_stop)
+            table.build(lower, u_high, table_points + len(table.u_table) // 2)
             continue
         break
     n = max(int(samples_per_decade * math.log10(end / start)), 2)

@@ -65,6 +65,11 @@ def run_scene(scene, outdir: Path, comm, petsc_args: list[str], progress: bool =
             scene.effects, contact=effects["contact"]["choice"],
             flow_factor=effects["flow_factor"]["choice"]))
         closures = closures_for_scene(scene)
+    homogenized = [lv for lv in scene.geometry.levels if lv.treatment == "homogenized"]
+    if homogenized and effects["method"]["choice"] != "reduced":
+        raise SceneError("geometry.levels.treatment", "homogenized", "homogenized levels are "
+                         "solved by the reduced method only (so far): set effects.block = "
+                         "'rigid' and numerics.method = 'auto'")
     if effects["block"]["choice"] == "compliant":
         from .solvers.compliant_run import run_compliant
 
@@ -168,19 +173,25 @@ def _run_reduced(scene, outdir, comm, petsc_args, closures, effects, pad, wall0,
     from .solvers.options import parse_command_line
     from .solvers.reduced import ResistanceTable, integrate as integrate_ode
 
+    from .solvers.homogenize import homogenized_level
+
     s = scene
     options = dict(s.numerics.petsc_options) | parse_command_line(petsc_args)
-    table = ResistanceTable(pad, closures.flow_factor, s.numerics.element_degree, options)
+    fine = homogenized_level(s.geometry, closures.flow_factor)
+    table = ResistanceTable(pad, closures.flow_factor, s.numerics.element_degree, options, fine)
+    # a homogenized level's channels are cut out of the blocks' contact area and add volume
+    block_area = pad.block_area * (1.0 - fine.fraction) if fine else pad.block_area
+    fine_volume = pad.block_area * fine.fraction * fine.depth if fine else 0.0
     area = comm.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(
         dolfinx.fem.Constant(pad.mesh, 1.0) * _dx(pad.mesh))), op=MPI.SUM)
     depth_volume = sum(comm.allreduce(dolfinx.fem.assemble_scalar(dolfinx.fem.form(
         dolfinx.fem.Constant(pad.mesh, float(d)) * _dx(pad.mesh, pad.cell_tags, tag))),
         op=MPI.SUM) for tag, d in pad.depth.items() if d > 0)
-    volume = lambda u: u * area + depth_volume  # noqa: E731
+    volume = lambda u: u * area + depth_volume + fine_volume  # noqa: E731
     _make_folder(outdir, comm)
     wall_setup = time.perf_counter() - wall0
     res = integrate_ode(table, closures, nominal_pressure=s.load.nominal_pressure,
-                        block_area=pad.block_area, viscosity=s.fluid.viscosity,
+                        block_area=block_area, viscosity=s.fluid.viscosity,
                         initial_separation=s.load.initial_separation, start=s.time.start,
                         end=s.time.end, rtol=s.numerics.time_tolerance,
                         table_points=s.numerics.table_points, extra_times=s.time.outputs,

@@ -15,7 +15,9 @@ $(STAMP): pyproject.toml tools/bootstrap
 
 demo: $(STAMP)
 	$(PY) -m treadsim run studies/scenes/block1.toml -o $(DEMO)/block1
-	@echo "demo: Block1 on glass in glycerol; results (timeseries.csv, summary.json, PNG plots) are in $(DEMO)/block1/"
+	$(PY) -m treadsim study studies/hierarchy.toml -o $(DEMO)/hierarchy --resume
+	@echo "demo: Block1 on glass in glycerol: $(DEMO)/block1/ (timeseries.csv, summary.json, PNG plots)"
+	@echo "demo: channel hierarchy sweep: table $(DEMO)/hierarchy/report.md, plot $(DEMO)/hierarchy/histories.png"
 
 test: $(STAMP)
 	$(PY) -m pytest -q

@@ -177,15 +177,14 @@ class HomogenizedLevel:
     Args:
         geometry_kind: ``grooves``, ``grid`` or ``hexpad`` (sets the period, ``CELL_OF_KIND``).
         level: the ``treadsim.scene.Level`` (pitch, channel_width, channel_depth).
-        flow_factor: ``phi_p(h)``, vectorised.
         fraction: the channels' area fraction in the blocks (grooves: as laid out, n - 1
             channels in a block, rather than the infinite lattice's width / pitch).
     """
 
-    def __init__(self, geometry_kind: str, level, flow_factor, elements_across_channel: int = 4,
+    def __init__(self, geometry_kind: str, level, elements_across_channel: int = 4,
                  fraction: float | None = None):
         self.kind = CELL_OF_KIND[geometry_kind]
-        self.depth, self.flow_factor = level.channel_depth, flow_factor
+        self.depth = level.channel_depth
         b = level.pitch - level.channel_width  # a sub-block's width (flat to flat)
         if self.kind == "grooves":
             self.cell = None
@@ -202,9 +201,8 @@ class HomogenizedLevel:
         sub-block's middle to the channel network, which the averaged tensor leaves out."""
 
     def contrast(self, u: float) -> float:
-        """k_c / k_b at separation u: ``((u + d)/u)^3 phi_p(u + d) / phi_p(u)``."""
-        phi = self.flow_factor(np.array([u, u + self.depth]))
-        return ((u + self.depth) / u) ** 3 * float(phi[1]) / float(phi[0])
+        """k_c / k_b at separation u: ``((u + d)/u)^3`` (phi_p is common to the film)."""
+        return ((u + self.depth) / u) ** 3
 
     def conductance(self, u: float) -> tuple[float, float]:
         """``(K_xx, K_yy) / k_b(u)`` of the blocks that hold this level."""
@@ -214,7 +212,7 @@ class HomogenizedLevel:
         return self.cell.solve(r)
 
 
-def homogenized_level(geometry, flow_factor) -> HomogenizedLevel | None:
+def homogenized_level(geometry) -> HomogenizedLevel | None:
     """The scene's homogenized level (the finest levels only; at most one), or None."""
     from treadsim.errors import SceneError
 
@@ -236,4 +234,4 @@ def homogenized_level(geometry, flow_factor) -> HomogenizedLevel | None:
             if i < index:
                 length = block
         fraction = (n - 1) * level.channel_width / length
-    return HomogenizedLevel(geometry.kind, level, flow_factor, fraction=fraction)
+    return HomogenizedLevel(geometry.kind, level, fraction=fraction)

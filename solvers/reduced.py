@@ -8,8 +8,9 @@ on the drains, and the force balance ``int p dA + A_blocks p_cont(u) = F_N`` giv
     du/dt = -(F_N - A_blocks p_cont(u)) / int psi_u dA.
 
 Scaling ``k_u`` by the blocks' conductance ``k_b(u) = u^3 phi_p(u) / (12 eta)`` leaves the
-resistance ``G(u) = k_b(u) int psi_u dA`` (m^4), which depends on the geometry and the flow
-factor but not on ``eta`` or the load, so one table serves every viscosity and load. With no
+resistance ``G(u) = k_b(u) int psi_u dA`` (m^4), which depends on the geometry alone (the
+flow factor of the mean separation is common to the whole film, as in DESIGN.md s. 2), not on
+``eta``, the load or the roughness, so one table serves every fluid, load and surface. With no
 resolved channel ``G`` is a constant (one Poisson solve). With resolved channels ``G(u)`` is
 tabulated at log-spaced separations and interpolated monotonically in log-log.
 """
@@ -30,18 +31,17 @@ class ResistanceTable:
 
     Args:
         pad: the meshed pad (``treadsim.geometry.pad.PadMesh``).
-        flow_factor: ``phi_p(h)``, vectorised (dimensionless).
         degree: Lagrange degree of ``psi``.
         petsc_options: options of the linear solve (MUMPS LU by default).
         homogenized: a ``solvers.homogenize.HomogenizedLevel`` whose effective conductance
             tensor replaces the blocks' (None: no homogenized level).
     """
 
-    def __init__(self, pad, flow_factor, degree: int = 1, petsc_options: dict | None = None,
+    def __init__(self, pad, degree: int = 1, petsc_options: dict | None = None,
                  homogenized=None):
         import ufl
 
-        self.pad, self.flow_factor, self.homogenized = pad, flow_factor, homogenized
+        self.pad, self.homogenized = pad, homogenized
         mesh = pad.mesh
         tdim = mesh.topology.dim
         fdim = tdim - 1
@@ -89,7 +89,7 @@ class ResistanceTable:
         """``(G(u), B(u))`` by one linear solve, m^4."""
         t0 = time.perf_counter()
         d = self.cell_depth
-        ratio = ((u + d) / u) ** 3 * self.flow_factor(u + d) / self.flow_factor(np.array([u]))[0]
+        ratio = ((u + d) / u) ** 3  # phi_p(u) is common to the whole film (DESIGN.md s. 2)
         self.k_xx.x.array[:] = ratio
         self.k_yy.x.array[:] = ratio
         if self.homogenized is not None:
@@ -149,22 +149,6 @@ class ResistanceTable:
         return float(max(errs))
 
 
-PHI_FLOOR = 1e-6
-"""Flow factors below this count as a stopped flow (Bruggeman's phi_p = 0 past A/A0 = 0.42)."""
-
-
-def flow_stop_separation(flow_factor, initial_separation: float) -> float | None:
-    """The separation (m) below which the flow factor is under ``PHI_FLOOR``: where the
-    contact percolates and the film is trapped (None when phi_p stays above it)."""
-    from scipy.optimize import brentq
-
-    f = lambda lu: float(flow_factor(np.array([math.exp(lu)]))[0]) - PHI_FLOOR  # noqa: E731
-    lo, hi = math.log(1e-12), math.log(initial_separation)
-    if f(lo) > 0 or f(hi) <= 0:
-        return None
-    return math.exp(brentq(f, lo, hi, xtol=1e-10))
-
-
 def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, block_area: float,
               viscosity: float, initial_separation: float, start: float, end: float,
               rtol: float, table_points: int, samples_per_decade: int = 20,
@@ -189,17 +173,15 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
     u_high = 1.05 * (u_eq if opening else initial_separation)
     u_low = (0.999 * initial_separation) if opening else \
         (0.98 * u_eq if u_eq is not None else initial_separation * 1e-3)
-    u_stop = flow_stop_separation(phi, initial_separation)
-    if u_stop is not None:  # the contact percolates first: the film is trapped above u_stop
-        u_low = max(u_low, u_stop)
 
     def rate(u):
-        g, _ = table(max(u, table.u_table[0]))  # below a trapped film's floor phi_p ~ 0
+        g, _ = table(max(u, table.u_table[0]))  # a Radau iterate may dip below the table
         return -(load - block_area * p_cont(np.array([u]))[0]) * u**3 * phi(np.array([u]))[0] \
             / (12.0 * viscosity * g)
 
     def rhs(s, y):
-        t, u = math.exp(s), math.exp(y[0])
+        # Radau's Newton iterates may stray at loose tolerances: keep 1e-15 m <= u <= 1 m
+        t, u = math.exp(s), math.exp(min(max(y[0], -34.5), 0.0))
         return [t * rate(u) / u]
 
     # the short stretch from t = 0 to start, in linear time
@@ -211,8 +193,7 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
     marks = [(lambda mm: (lambda s, y: y[0] - math.log(mm)))(m) for m in milestones]
     while True:
         events = list(marks)
-        at_stop = u_stop is not None and table.u_table[0] <= u_stop * (1 + 1e-9)
-        if table.resolved and not at_stop:  # stop at the table's lower end, extend it, go on
+        if table.resolved:  # stop at the table's lower end, extend it, go on
             floor = math.log(table.u_table[0] * 1.0001)
             events.append(lambda s, y: y[0] - floor)
             events[-1].terminal, events[-1].direction = True, -1
@@ -222,9 +203,7 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
         if sol.status < 0:
             raise RuntimeError(f"ODE integration failed: {sol.message}")
         if sol.status == 1:
-            lower = table.u_table[0] * 1e-2 if u_stop is None else \
-                max(table.u_table[0] * 1e-2, u_stop)
-            table.build(lower, u_high, table_points + len(table.u_table) // 2)
+            table.build(table.u_table[0] * 1e-2, u_high, table_points + len(table.u_table) // 2)
             continue
         break
     n = max(int(samples_per_decade * math.log10(end / start)), 2)

@@ -2,10 +2,11 @@
 
 Runs the scene over a ladder of each numerical choice (mesh size, element degree, time
 tolerance, table size, reduced against full, resolved against homogenized levels), every other
-choice held at its finest rung, and compares each run with the reference: the run with every
-choice at its finest rung. Writes ``convergence.csv`` (choice, value, wall time, error in the
-milestone times, max relative error of u(t)) and ``pareto.png`` (error against wall time,
-log-log). Each run's own output is in ``DIR/runs/<choice>=<value>/``.
+choice as the scene sets it, and compares each rung with the ladder's last rung (the finest,
+or the costlier method). Rungs whose mesh would exceed ``numerics.element_budget`` are left
+out. Writes ``convergence.csv`` (choice, value, wall time, error in the milestone times, max
+relative error of u(t)) and ``pareto.png`` (error against wall time, log-log). Each run's own
+output is in ``DIR/runs/<choice>=<value>/``.
 """
 
 from __future__ import annotations
@@ -74,23 +75,33 @@ def _run(scene_path, overrides: list, outdir: Path, comm) -> dict:
 def convergence_command(scene_path: str, scene, outdir: Path, sets: list) -> None:
     """Run the ladder of ``scene`` (already validated) into ``outdir``."""
     from .fem import MPI
+    from .geometry import estimate_elements
     from .report import _pyplot
+    from .scene import load_scene
 
     comm = MPI.COMM_WORLD
-    ladder = _ladder(scene)
-    finest = [f"{k}={_toml(v[-1])}" for k, v in ladder.items()]
-    ref = _run(scene_path, [*sets, *finest], outdir / "runs" / "reference", comm)
     rows = []
+    ladder = {}
+    for key, rungs in _ladder(scene).items():
+        kept = []
+        for value in rungs:
+            trial = load_scene(scene_path, [*sets, f"{key}={_toml(value)}"])
+            n = estimate_elements_or_none(trial, estimate_elements)
+            factor = 4 if key == "numerics.element_degree" and value == 2 else 1  # P2 dofs
+            if n is not None and factor * n <= trial.numerics.element_budget:
+                kept.append(value)
+        if len(kept) >= 2:
+            ladder[key] = kept
+    _run(scene_path, sets, outdir / "runs" / "warm-up", comm)  # form compilation, not timed
     for key, rungs in ladder.items():
-        for value in rungs[:-1]:
-            overrides = [*sets, *[f for f in finest if not f.startswith(key + "=")],
-                         f"{key}={_toml(value)}"]
-            run = _run(scene_path, overrides, outdir / "runs" / f"{key}={value}", comm)
-            m_err, u_err = _errors(ref, run)
-            rows.append({"choice": key, "value": value, "wall_time_s": run["wall"],
+        runs = {v: _run(scene_path, [*sets, f"{key}={_toml(v)}"],
+                        outdir / "runs" / f"{key}={v}", comm) for v in rungs}
+        ref = runs[rungs[-1]]
+        for value in rungs:
+            m_err, u_err = _errors(ref, runs[value]) if value != rungs[-1] else (0.0, 0.0)
+            rows.append({"choice": key, "value": value, "wall_time_s": runs[value]["wall"],
                          "milestone_rel_error": m_err, "u_max_rel_error": u_err})
-        rows.append({"choice": key, "value": rungs[-1], "wall_time_s": ref["wall"],
-                     "milestone_rel_error": 0.0, "u_max_rel_error": 0.0})
+    finest = [f"{k}={_toml(v[-1])}" for k, v in ladder.items()]
     if comm.rank != 0:
         return
     with open(outdir / "convergence.csv", "w", newline="") as fh:
@@ -98,8 +109,7 @@ def convergence_command(scene_path: str, scene, outdir: Path, sets: list) -> Non
         w.writeheader()
         w.writerows(rows)
     (outdir / "convergence.json").write_text(json.dumps(
-        {"reference": {"wall_time_s": ref["wall"], "settings": finest}, "rows": rows},
-        indent=1, default=str))
+        {"references": finest, "rows": rows}, indent=1, default=str))
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for key in ladder:
@@ -121,6 +131,16 @@ def convergence_command(scene_path: str, scene, outdir: Path, sets: list) -> Non
         print(f"{r['choice']:<36} {str(r['value']):>10} {r['wall_time_s']:8.2f} "
               f"{r['milestone_rel_error']:14.2e} {r['u_max_rel_error']:10.2e}")
     print(f"convergence table: {outdir / 'convergence.csv'}  plot: {outdir / 'pareto.png'}")
+
+
+def estimate_elements_or_none(scene, estimate):
+    """The element estimate of a rung, None when it is over the scene's budget."""
+    from .errors import SceneError
+
+    try:
+        return estimate(scene.geometry, scene.numerics)
+    except SceneError:
+        return None
 
 
 def _toml(v) -> str:

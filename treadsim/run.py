@@ -177,8 +177,8 @@ def _run_reduced(scene, outdir, comm, petsc_args, closures, effects, pad, wall0,
 
     s = scene
     options = dict(s.numerics.petsc_options) | parse_command_line(petsc_args)
-    fine = homogenized_level(s.geometry, closures.flow_factor)
-    table = ResistanceTable(pad, closures.flow_factor, s.numerics.element_degree, options, fine)
+    fine = homogenized_level(s.geometry)
+    table = ResistanceTable(pad, s.numerics.element_degree, options, fine)
     # a homogenized level's channels are cut out of the blocks' contact area and add volume
     block_area = pad.block_area * (1.0 - fine.fraction) if fine else pad.block_area
     fine_volume = pad.block_area * fine.fraction * fine.depth if fine else 0.0

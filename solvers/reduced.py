@@ -112,22 +112,43 @@ class ResistanceTable:
         self.solve_time += time.perf_counter() - t0
         return float(total), float(blocks)
 
-    def build(self, u_low: float, u_high: float, points: int) -> None:
-        """Tabulate at ``points`` log-spaced separations over [u_low, u_high] (m); a pad
-        without resolved channels needs one solve, since G is then independent of u."""
+    def build(self, u_low: float, u_high: float, tolerance: float, max_points: int) -> None:
+        """Tabulate G over [u_low, u_high] (m) until log-log monotone interpolation is within
+        ``tolerance`` (relative) at the log-midpoint of every interval, or ``max_points``
+        separations are solved; a pad without resolved channels or homogenized levels needs
+        one solve, since G is then independent of u."""
         if not self.resolved:
             g, b = self.solve(u_high)
             self.u_table, self.G_table, self.B_table = np.array([u_high]), np.array([g]), \
                 np.array([b])
             return
-        us = np.geomspace(u_low, u_high, max(points, 2))
-        known = dict(zip(self.u_table, zip(self.G_table, self.B_table)))
-        rows = [known.get(u) or self.solve(u) for u in us]
-        self.u_table = us
-        self.G_table = np.array([r[0] for r in rows])
-        self.B_table = np.array([r[1] for r in rows])
+        known = {u: (g, b) for u, g, b in zip(self.u_table, self.G_table, self.B_table)
+                 if u_low <= u <= u_high}
+        for u in np.geomspace(u_low, u_high, 5):
+            known.setdefault(u, self.solve(u))
+        checked = set()  # intervals (lower end) whose midpoint was within tolerance
+        while True:
+            self._set(known)
+            us = self.u_table
+            todo = [(a, b) for a, b in zip(us[:-1], us[1:]) if a not in checked]
+            if not todo or len(known) >= max_points:
+                return
+            for a, b in todo:
+                mid = math.sqrt(a * b)
+                predicted = float(self(mid)[0])
+                known[mid] = self.solve(mid)
+                if abs(predicted / known[mid][0] - 1.0) <= tolerance:
+                    checked.update((a, mid))
+                if len(known) >= max_points:
+                    break
+
+    def _set(self, known: dict) -> None:
         from scipy.interpolate import PchipInterpolator
 
+        us = np.array(sorted(known))
+        self.u_table = us
+        self.G_table = np.array([known[u][0] for u in us])
+        self.B_table = np.array([known[u][1] for u in us])
         self._logG = PchipInterpolator(np.log(us), np.log(self.G_table))
         self._logB = PchipInterpolator(np.log(us), np.log(self.B_table))
 
@@ -151,7 +172,8 @@ class ResistanceTable:
 
 def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, block_area: float,
               viscosity: float, initial_separation: float, start: float, end: float,
-              rtol: float, table_points: int, samples_per_decade: int = 20,
+              rtol: float, table_tolerance: float, table_points: int,
+              samples_per_decade: int = 20,
               extra_times=(), milestones=()) -> dict:
     """Integrate ``du/dt = -(F_N - A_b p_cont(u)) u^3 phi_p(u) / (12 eta G(u))`` from u(0).
 
@@ -185,7 +207,7 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
         return [t * rate(u) / u]
 
     # the short stretch from t = 0 to start, in linear time
-    table.build(u_low, u_high, table_points)
+    table.build(u_low, u_high, table_tolerance, table_points)
     first = solve_ivp(lambda t, y: [rate(y[0])], (0.0, start), [initial_separation],
                       method="Radau", rtol=rtol, atol=1e-30)
     y0 = math.log(first.y[0, -1])
@@ -203,7 +225,8 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
         if sol.status < 0:
             raise RuntimeError(f"ODE integration failed: {sol.message}")
         if sol.status == 1:
-            table.build(table.u_table[0] * 1e-2, u_high, table_points + len(table.u_table) // 2)
+            table.build(table.u_table[0] * 1e-2, u_high, table_tolerance,
+                        table_points + len(table.u_table))
             continue
         break
     n = max(int(samples_per_decade * math.log10(end / start)), 2)

@@ -23,7 +23,7 @@ LADDER = {
     "numerics.mesh_size": [2.0, 1.0, 0.5, 0.25],
     "numerics.element_degree": [1, 2],
     "numerics.time_tolerance": [1e-2, 1e-3, 1e-4, 1e-5],
-    "numerics.table_points": [10, 20, 40, 80],
+    "numerics.table_tolerance": [1e-1, 1e-2, 1e-3, 1e-5],
     "numerics.method": ["reduced", "full"],
 }
 """Rungs of each choice, coarsest first; the last rung is the finest (the reference's)."""
@@ -37,7 +37,7 @@ def _ladder(scene) -> dict:
         ladder[f"geometry.levels[{k}].treatment"] = ["homogenized", "resolved"]
     if not any(lv.treatment == "resolved" for lv in scene.geometry.levels) and not (
             scene.geometry.kind == "blocks" and scene.geometry.treatment == "resolved"):
-        ladder.pop("numerics.table_points")  # one Poisson solve: no table to refine
+        ladder.pop("numerics.table_tolerance")  # one Poisson solve: no table to refine
     return ladder
 
 

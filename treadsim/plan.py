@@ -28,7 +28,7 @@ def estimate(scene, effects: dict, elements: int) -> dict:
         scene.geometry.kind == "blocks" and scene.geometry.treatment == "resolved")
     decades = math.log10(scene.time.end / scene.time.start)
     if effects["method"]["choice"] == "reduced":
-        solves = scene.numerics.table_points if resolved else 1
+        solves = min(scene.numerics.table_points, 17) if resolved else 1  # ~17 at 1e-3
         fields = 1
     else:
         solves = int(STEPS_PER_DECADE * decades * NEWTON_PER_STEP)

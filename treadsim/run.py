@@ -194,6 +194,7 @@ def _run_reduced(scene, outdir, comm, petsc_args, closures, effects, pad, wall0,
                         block_area=block_area, viscosity=s.fluid.viscosity,
                         initial_separation=s.load.initial_separation, start=s.time.start,
                         end=s.time.end, rtol=s.numerics.time_tolerance,
+                        table_tolerance=s.numerics.table_tolerance,
                         table_points=s.numerics.table_points, extra_times=s.time.outputs,
                         milestones=s.time.milestones)
     rows = _Rows(outdir, comm, closures, s.load.nominal_pressure, volume)
@@ -210,7 +211,8 @@ def _run_reduced(scene, outdir, comm, petsc_args, closures, effects, pad, wall0,
     snapshots = _Snapshots(outdir, table.V, lambda: pressure)
     for t, u, rate in zip(res["time_s"], res["separation_m"], res["rate_m_per_s"]):
         if t in s.time.outputs:
-            table.solve(float(u))  # psi_u k_b is the table's last solution
+            if table.resolved:  # else psi does not depend on u: the table's one solve holds
+                table.solve(float(u))
             k_b = u**3 * float(closures.flow_factor(np.array([u]))[0]) / (12 * s.fluid.viscosity)
             pressure.x.array[:] = -rate / k_b * table.psi.x.array
             snapshots.write(float(t))

@@ -179,8 +179,11 @@ class Numerics:
                              doc="largest element count a build may make")
     time_tolerance: float = _f("dimensionless", 1e-4, lo=0, hi=1, hi_open=True,
                                doc="relative local error per time step")
-    table_points: int = _f("int", 40, lo=4, lo_open=False,
-                           doc="separations of the reduced method's resistance table")
+    table_tolerance: float = _f("dimensionless", 1e-3, lo=0, hi=1, hi_open=True,
+                                doc="reduced method: relative interpolation error of its "
+                                    "resistance table, checked at interval midpoints")
+    table_points: int = _f("int", 60, lo=5, lo_open=False,
+                           doc="reduced method: most separations its resistance table solves")
     closure_points: int = _f("int", 200, lo=8, lo_open=False,
                              doc="points of the roughness closure tables (cached on disk)")
     petsc_options: dict = _f("options", {}, doc="PETSc options, e.g. {ksp_type = 'preonly'}")

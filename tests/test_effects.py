@@ -90,3 +90,34 @@ def test_method_follows_the_block_and_rejects_reduced_compliant():
     with pytest.raises(SceneError, match="nothing drains"):
         decide(nowhere, closures_for_scene(nowhere))
     assert math.isinf(pad_mean_psi(nowhere.geometry))
+
+
+def _grooves(budget=2_000_000):
+    return scene_from_dict({
+        "geometry": {"kind": "grooves", "length": "40 mm", "width": "20 mm", "levels": [
+            {"pitch": "10 mm", "channel_width": "2 mm", "channel_depth": "2 mm",
+             "treatment": "auto"},
+            {"pitch": "3 mm", "channel_width": "0.5 mm", "channel_depth": "0.2 mm",
+             "treatment": "auto"},
+            {"pitch": "0.8 mm", "channel_width": "0.2 mm", "channel_depth": "0.05 mm",
+             "treatment": "auto"}]},
+        "load": {"initial_separation": "100 um"},
+        "numerics": {"element_budget": budget},
+    })
+
+
+def test_auto_levels_drain_deep_channels_resolve_shallow_ones_homogenize_over_budget():
+    from treadsim.effects import resolve_levels
+
+    scene, decided = resolve_levels(_grooves())
+    # level 1: (2 mm / 100 um)^3 * 2 mm * 8 mm / (10 mm)^2 = 1280 > 100: a drain
+    assert decided["level_1"]["numbers"]["drainage_number"] == pytest.approx(1280, rel=1e-9)
+    assert [lv.treatment for lv in scene.geometry.levels] == ["drained", "resolved", "resolved"]
+    assert decided["level_2"]["numbers"]["drainage_number"] == pytest.approx(
+        8 * 0.5 * 2.5 / 100, rel=1e-9)
+    small, decided = resolve_levels(_grooves(budget=60_000))
+    assert [lv.treatment for lv in small.geometry.levels] == ["drained", "resolved",
+                                                              "homogenized"]
+    assert "element_budget" in decided["level_3"]["reason"]
+    tiny, _ = resolve_levels(_grooves(budget=1_000))
+    assert [lv.treatment for lv in tiny.geometry.levels] == ["drained", "homogenized", "absent"]

@@ -86,7 +86,9 @@ def _run(args, petsc_args: list[str]) -> None:
 
     if args.command == "mesh":
         formats = _formats(args.format)
-        scene = load_scene(args.scene, args.set)
+        from .effects import resolve_levels
+
+        scene = resolve_levels(load_scene(args.scene, args.set))[0]
         from .geometry.export import mesh_command
 
         mesh_command(scene, Path(args.output), formats)

@@ -138,3 +138,80 @@ def _method(s, block: str) -> dict:
         return _effect("reduced", "rigid block: the pressure is -(du/dt) psi_u, so a table of "
                        "the pad's resistance and an ODE in u replace time stepping on the mesh")
     return _effect("full", "compliant block: u is a field, the transient PDE is solved")
+
+
+DRAINED_NUMBER = 100.0
+"""A channel level whose drainage number exceeds this at the initial film acts as a drain."""
+
+
+def _channel_length(g, index: int) -> float:
+    """Distance (m) a level's channel carries fluid to a drain: half the run between two
+    drained ends, the whole run when one end drains, inf when neither does."""
+    if g.kind == "hexpad":
+        return g.radius
+    sides = set(g.drained_sides)
+    ends = (("y-" in sides) + ("y+" in sides))
+    run = g.width
+    if g.kind == "grid":
+        ends = max(ends, ("x-" in sides) + ("x+" in sides))
+        run = min(g.length, g.width)
+    return {2: run / 2, 1: run, 0: math.inf}[ends]
+
+
+def resolve_levels(scene):
+    """The scene with every ``treatment = "auto"`` level decided, and the decisions.
+
+    Rule, coarsest level first: the drainage number ``Lambda = (d/u0)^3 w b / L_c^2`` (the
+    channel's conductance over its length L_c to a drain against the block's across its width
+    b = pitch - w, at the initial film u0, when the contrast is smallest) above
+    ``DRAINED_NUMBER``: drained; else resolved if the mesh stays within
+    ``numerics.element_budget``; else homogenized (and finer auto levels absent: one level can
+    be homogenized).
+
+    Returns:
+        (scene, {"level_1": effect, ...}) with an effect for every level.
+    """
+    import dataclasses
+
+    from .geometry import estimate_elements
+
+    g = scene.geometry
+    if not g.levels:
+        return scene, {}
+    u0 = scene.load.initial_separation
+    levels, decisions, homogenized = list(g.levels), {}, None
+    for i, lv in enumerate(levels):
+        name = f"level_{i + 1}"
+        b = lv.pitch - lv.channel_width
+        length = _channel_length(g, i)
+        drainage = (lv.channel_depth / u0) ** 3 * lv.channel_width * b / length**2
+        numbers = {"drainage_number": drainage, "channel_length_m": length}
+        if lv.treatment != "auto":
+            decisions[name] = _effect(lv.treatment, "set in the scene", **numbers)
+            continue
+        if homogenized is not None:
+            choice, reason = "absent", (f"finer than the homogenized level {homogenized}: "
+                                        "only one level can be homogenized")
+        elif drainage > DRAINED_NUMBER:
+            choice, reason = "drained", (f"drainage number {drainage:.3g} > "
+                                         f"{DRAINED_NUMBER:g}: the channel's pressure stays ~0")
+        else:
+            trial = [dataclasses.replace(x, treatment="resolved" if x.treatment == "auto"
+                                         else x.treatment) if j <= i else
+                     dataclasses.replace(x, treatment="absent") for j, x in enumerate(levels)]
+            try:
+                elements = estimate_elements(dataclasses.replace(g, levels=trial),
+                                             scene.numerics)
+                numbers["elements_if_resolved"] = elements
+                choice, reason = "resolved", (f"drainage number {drainage:.3g} <= "
+                                              f"{DRAINED_NUMBER:g}, and resolving it needs "
+                                              f"~{elements:,} elements (within the budget)")
+            except SceneError:
+                choice, reason = "homogenized", (
+                    f"drainage number {drainage:.3g} <= {DRAINED_NUMBER:g}, and resolving "
+                    f"it would exceed numerics.element_budget "
+                    f"({scene.numerics.element_budget:,})")
+                homogenized = i + 1
+        levels[i] = dataclasses.replace(lv, treatment=choice)
+        decisions[name] = _effect(choice, reason, **numbers)
+    return dataclasses.replace(scene, geometry=dataclasses.replace(g, levels=levels)), decisions

@@ -41,11 +41,12 @@ def estimate(scene, effects: dict, elements: int) -> dict:
 def plan_command(scene) -> dict:
     """Print the plan of ``scene`` and return it."""
     from .closures import closures_for_scene
-    from .effects import decide
+    from .effects import decide, resolve_levels
     from .geometry import estimate_elements
 
+    scene, level_effects = resolve_levels(scene)
     closures = closures_for_scene(scene)
-    effects = decide(scene, closures)
+    effects = decide(scene, closures) | level_effects
     elements = estimate_elements(scene.geometry, scene.numerics)
     cost = estimate(scene, effects, elements)
     g = scene.geometry

@@ -56,9 +56,12 @@ def run_scene(scene, outdir: Path, comm, petsc_args: list[str], progress: bool =
     from .effects import decide
     from .geometry import build_pad
 
+    from .effects import resolve_levels
+
     wall0 = time.perf_counter()
+    scene, level_effects = resolve_levels(scene)
     closures = closures_for_scene(scene)
-    effects = decide(scene, closures)
+    effects = decide(scene, closures) | level_effects
     if (effects["contact"]["choice"], effects["flow_factor"]["choice"]) != \
             (closures.contact_choice, closures.flow_factor_choice):
         scene = dataclasses.replace(scene, effects=dataclasses.replace(

@@ -38,7 +38,7 @@ def _f(kind, default=REQUIRED, *, lo=None, lo_open=True, hi=None, hi_open=False,
     return field(default=default, metadata=meta)
 
 
-TREATMENTS = ("absent", "drained", "resolved", "homogenized")
+TREATMENTS = ("absent", "drained", "resolved", "homogenized", "auto")
 SIDES = ("x-", "x+", "y-", "y+")
 GEOMETRY_KINDS = ("rectangle", "disc", "blocks", "grooves", "grid", "hexpad")
 

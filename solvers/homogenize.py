@@ -106,6 +106,9 @@ class CellProblem:
         if not 0 < width < pitch:
             raise ValueError("channel width must be in (0, pitch)")
         self.kind, self.pitch, self.width = kind, pitch, width
+        # K / k_b depends on width / pitch only: mesh the period at unit pitch, clear of the
+        # geometry kernel's absolute tolerance (1e-7) that sub-micron channels would hit
+        width, pitch = width / pitch, 1.0
         size = min(width / elements_across_channel, pitch / 20)
         initialized = gmsh.isInitialized()
         if not initialized:

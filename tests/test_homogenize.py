@@ -41,3 +41,11 @@ def test_high_contrast_grid_tends_to_its_channel_network_conductance():
     kxx, _ = CellProblem("grid", pitch, width).solve(contrast)
     assert kxx / contrast == pytest.approx(width / pitch, rel=2e-2)
     assert math.isfinite(kxx)
+
+
+def test_sub_micron_cells_give_the_same_tensor_as_their_enlargement():
+    # the frog pad's nano-channels: 0.5 um period, 0.1 um channels; K / k_b is scale-free
+    nano = CellProblem("hexagons", pitch=0.5e-6, width=0.1e-6)
+    big = CellProblem("hexagons", pitch=0.5e-3, width=0.1e-3)
+    assert nano.channel_fraction == pytest.approx(1 - 0.8**2, rel=1e-9)
+    assert nano.solve(100.0) == pytest.approx(big.solve(100.0), rel=1e-9)

@@ -27,24 +27,15 @@ import ufl  # noqa: E402
 
 from treadsim.geometry import build_pad  # noqa: E402
 from treadsim.run import run_scene  # noqa: E402
-from treadsim.scene import load_scene, scene_from_dict  # noqa: E402
+from treadsim.scene import load_scene  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def rough_resolved(method: str, mesh_size: float):
     """Two rough 10 mm blocks with a resolved 1 mm channel, glycerol (the test's pad, larger)."""
-    return scene_from_dict({
-        "geometry": {"kind": "blocks", "count": 2, "length": "10 mm", "width": "10 mm",
-                     "gap": "1 mm", "channel_depth": "50 um", "treatment": "resolved"},
-        "surface": {"model": "self-affine", "hurst": 0.8, "rms_height": "5.5 um",
-                    "rms_slope": 0.37, "rolloff_wavenumber": "1e4 1/m"},
-        "effects": {"block": "rigid"},
-        "fluid": {"viscosity": "1.4 Pa*s"},
-        "load": {"nominal_pressure": "0.16 MPa", "initial_separation": "100 um"},
-        "time": {"end": "1e4 s", "milestones": ["30 um", "10 um", "3 um"]},
-        "numerics": {"method": method, "mesh_size": mesh_size},
-    })
+    return load_scene(ROOT / "studies" / "scenes" / "rough_channel.toml",
+                      [f'numerics.method="{method}"', f"numerics.mesh_size={mesh_size}"])
 
 
 def timed_run(scene, repeat: int) -> tuple[float, dict]:

@@ -49,3 +49,5 @@ def test_sub_micron_cells_give_the_same_tensor_as_their_enlargement():
     big = CellProblem("hexagons", pitch=0.5e-3, width=0.1e-3)
     assert nano.channel_fraction == pytest.approx(1 - 0.8**2, rel=1e-9)
     assert nano.solve(100.0) == pytest.approx(big.solve(100.0), rel=1e-9)
+    harmonic, arithmetic = grooves_closed_form(0.36, 100.0)  # Wiener bounds
+    assert all(harmonic < k < arithmetic for k in nano.solve(100.0))

@@ -4,21 +4,15 @@ import pytest
 
 from treadsim.fem import MPI
 from treadsim.run import run_scene
-from treadsim.scene import scene_from_dict
+from conftest import SCENES
+from treadsim.scene import load_scene
 
 
 def _scene(method):
-    return scene_from_dict({
-        "geometry": {"kind": "blocks", "count": 2, "length": "5 mm", "width": "5 mm",
-                     "gap": "1 mm", "channel_depth": "50 um", "treatment": "resolved"},
-        "surface": {"model": "self-affine", "hurst": 0.8, "rms_height": "5.5 um",
-                    "rms_slope": 0.37, "rolloff_wavenumber": "1e4 1/m"},
-        "effects": {"block": "rigid"},
-        "fluid": {"viscosity": "1.4 Pa*s"},
-        "load": {"nominal_pressure": "0.16 MPa", "initial_separation": "100 um"},
-        "time": {"end": "1e3 s", "milestones": ["30 um", "10 um", "3 um"]},
-        "numerics": {"method": method, "time_tolerance": 1e-5},
-    })
+    """The shared rough pad, smaller and shorter for the test (5 mm blocks to 1e3 s)."""
+    return load_scene(SCENES / "rough_channel.toml", [
+        'geometry.length="5 mm"', 'geometry.width="5 mm"', 'time.end="1e3 s"',
+        f'numerics.method="{method}"', "numerics.time_tolerance=1e-5"])
 
 
 def test_reduced_method_matches_the_full_transient_within_one_percent(tmp_path):

@@ -23,6 +23,17 @@ def _formats(text: str) -> list[str]:
     return formats
 
 
+def _scene_command(sub, name: str, help: str, output: str | None = None):
+    """A sub-command that takes a scene file, ``--set KEY=VALUE`` and (if ``output``) ``-o``."""
+    p = sub.add_parser(name, help=help)
+    p.add_argument("scene", help="scene file (TOML)")
+    if output:
+        p.add_argument("-o", "--output", default=output, help="output folder")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a scene field, e.g. fluid.viscosity=1e-3")
+    return p
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="treadsim",
@@ -31,35 +42,15 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="store_true", help="print versions and exit")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    m = sub.add_parser("mesh", help="build the scene's pad and export its mesh")
-    m.add_argument("scene", help="scene file (TOML)")
-    m.add_argument("-o", "--output", default="results/mesh", help="output folder")
+    m = _scene_command(sub, "mesh", "build the scene's pad and export its mesh", "results/mesh")
     m.add_argument("--format", default="msh,xdmf,vtu,png",
                    help="comma list of msh, xdmf, vtu, png (default: all)")
-    m.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scene field, e.g. numerics.mesh_size=2")
-
-    s = sub.add_parser("surface", help="plot and tabulate the roughness closures of a scene")
-    s.add_argument("scene", help="scene file (TOML)")
-    s.add_argument("-o", "--output", default="results/surface", help="output folder")
-    s.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scene field")
-    r = sub.add_parser("run", help="solve the squeeze-out of a scene")
-    r.add_argument("scene", help="scene file (TOML)")
-    r.add_argument("-o", "--output", default="results/run", help="output folder")
-    r.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                   help="override a scene field, e.g. fluid.viscosity=1e-3")
-    pl = sub.add_parser("plan", help="effects, mesh, method and estimated cost, without solving")
-    pl.add_argument("scene", help="scene file (TOML)")
-    pl.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override a scene field")
-
-    cv = sub.add_parser("convergence", help="accuracy against wall time over a ladder of "
-                        "numerical choices")
-    cv.add_argument("scene", help="scene file (TOML)")
-    cv.add_argument("-o", "--output", default="results/convergence", help="output folder")
-    cv.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override a scene field")
+    _scene_command(sub, "surface", "plot and tabulate the roughness closures of a scene",
+                   "results/surface")
+    _scene_command(sub, "run", "solve the squeeze-out of a scene", "results/run")
+    _scene_command(sub, "plan", "effects, mesh, method and estimated cost, without solving")
+    _scene_command(sub, "convergence", "accuracy against wall time over a ladder of numerical "
+                   "choices", "results/convergence")
 
     st = sub.add_parser("study", help="run a parameter sweep (spread over ranks under mpiexec)")
     st.add_argument("study", help="study file (TOML)")

@@ -242,6 +242,10 @@ def _dx(mesh, tags=None, tag=None):
     return dx(tag) if tag is not None else dx
 
 
+CONTACT_FRACTIONS = (0.5, 0.9)
+"""The fractions of the final and of the equilibrium contact whose arrival times are kept."""
+
+
 def _contact(row: dict, has_area: bool) -> float:
     """The run's contact measure: A/A0 when the surface gives one, else the load share."""
     return row["contact_area_ratio"] if has_area else row["contact_load_share"]
@@ -263,17 +267,41 @@ def crossing_time(times, values, level: float) -> float | None:
     return None
 
 
-def milestones(rows: list[dict], separations: list[float], has_area: bool) -> dict:
-    """Arrival times at the separations (m) and at 50 % / 90 % of the final contact."""
+def equilibrium(closures, p0: float) -> dict | None:
+    """The squeezed-out state, where the asperities carry the whole load: separation (m)
+    from ``p_cont(u) = p0``, its A/A0 (None without an area) and its load share (1); None
+    without a contact law."""
+    from .effects import equilibrium_separation
+
+    if closures.contact_choice == "none":
+        return None
+    u_eq = equilibrium_separation(closures.contact_pressure, p0)
+    area = closures.contact_area_ratio([u_eq])
+    return {"separation_m": u_eq, "contact_area_ratio": None if area is None else float(area[0]),
+            "contact_load_share": 1.0}
+
+
+def milestones(rows: list[dict], separations: list[float], has_area: bool,
+               equilibrium_state: dict | None = None) -> dict:
+    """Arrival times at the separations (m), at 50 % / 90 % of the final contact (the
+    contact at ``time.end``) and, with a contact law, at 50 % / 90 % of the equilibrium
+    contact (independent of ``time.end``)."""
     t = [r["time_s"] for r in rows]
     logu = [math.log(r["separation_m"]) for r in rows]
     sep = {f"{s:g}": crossing_time(t, logu, math.log(s)) for s in separations}
     contact = [_contact(r, has_area) for r in rows]
-    final = contact[-1]
-    frac = {}
-    for f in (0.5, 0.9):
-        frac[str(f)] = crossing_time(t, [c / final for c in contact], f) if final > 0 else None
-    return {"separation": sep, "contact_fraction_of_final": frac}
+
+    def fractions_of(reference):
+        if not reference or reference <= 0:
+            return {str(f): None for f in CONTACT_FRACTIONS}
+        return {str(f): crossing_time(t, [c / reference for c in contact], f)
+                for f in CONTACT_FRACTIONS}
+
+    out = {"separation": sep, "contact_fraction_of_final": fractions_of(contact[-1])}
+    if equilibrium_state is not None:
+        key = "contact_area_ratio" if has_area else "contact_load_share"
+        out["contact_fraction_of_equilibrium"] = fractions_of(equilibrium_state[key])
+    return out
 
 
 def _versions() -> dict:
@@ -295,13 +323,15 @@ def _summary(scene, closures, block, film, rows, stats, status, failure, comm, w
     effects = dict(effects or decide(scene, closures))
     effects["block"] = block
     last = rows[-1]
+    eq = equilibrium(closures, scene.load.nominal_pressure)
     return {
         "status": status,
         "failure": str(failure) if failure else None,
         "scene": scene.to_dict(),
         "effects": effects,
         "contact_measure": "area_ratio" if closures.has_area else "load_share",
-        "milestones": milestones(rows, scene.time.milestones, closures.has_area),
+        "milestones": milestones(rows, scene.time.milestones, closures.has_area, eq),
+        "equilibrium": eq,
         "final": {"time_s": last["time_s"], "separation_m": last["separation_m"],
                   "contact_area_ratio": last["contact_area_ratio"],
                   "contact_load_share": last["contact_load_share"]},

@@ -38,6 +38,8 @@ METRICS = {
     "separation_at": ("time", "m"),
     "contact_area_at": ("time", ""),
     "contact_fraction_at": ("time", ""),
+    "time_to_equilibrium_contact": ("dimensionless", "s"),
+    "equilibrium_fraction_at": ("time", ""),
     "final_separation": (None, "m"),
     "final_contact": (None, ""),
 }
@@ -105,7 +107,7 @@ def _parse_metric(text) -> Metric:
             value = to_si(_number_or_text(arg.strip()), dim)
         except ValueError as e:
             raise SceneError("metrics", text, str(e)) from None
-        if name == "time_to_contact" and not 0 < value <= 1:
+        if name in ("time_to_contact", "time_to_equilibrium_contact") and not 0 < value <= 1:
             raise SceneError("metrics", text, "the contact fraction must be in (0, 1]")
     return Metric(name, value, text.strip())
 
@@ -302,12 +304,21 @@ def _interp_log_time(times, values, t, log_values=False):
 
 def collect_metrics(metrics: list, summary: dict, series: dict) -> dict:
     """Metric column -> value from a case's ``summary.json`` and ``timeseries.csv`` columns."""
+    from .run import crossing_time
+
     out = {}
     ms = summary.get("milestones", {})
+    eq = (summary.get("equilibrium") or {}).get(
+        "contact_area_ratio" if summary.get("contact_measure") == "area_ratio"
+        else "contact_load_share")
+    of_equilibrium = [c / eq if eq else math.nan for c in series["contact"]]
     for m in metrics:
         if m.name == "time_to_contact":
-            table = ms.get("contact_fraction_of_final", {})
-            v = _lookup(table, m.argument)
+            v = crossing_time(series["time_s"], series["contact_fraction"], m.argument)
+        elif m.name == "time_to_equilibrium_contact":
+            v = crossing_time(series["time_s"], of_equilibrium, m.argument) if eq else None
+        elif m.name == "equilibrium_fraction_at":
+            v = _interp_log_time(series["time_s"], of_equilibrium, m.argument) if eq else None
         elif m.name == "time_to_separation":
             v = _lookup(ms.get("separation", {}), m.argument)
         elif m.name == "separation_at":
@@ -333,9 +344,9 @@ def _lookup(table: dict, x: float):
 
 
 def read_timeseries(path: Path, nominal_pressure: float) -> dict:
-    """Columns of a ``timeseries.csv`` as lists of floats, plus ``contact_fraction``: the
-    contact (A/A0 where the surface gives an area, else the load share p_cont / p0) over its
-    final value (DESIGN.md s. 6)."""
+    """Columns of a ``timeseries.csv`` as lists of floats, plus ``contact`` (A/A0 where the
+    surface gives an area, else the load share p_cont / p0) and ``contact_fraction``: the
+    contact over its final value (DESIGN.md s. 6)."""
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(fh))
     cols = {k: [float(r[k]) if r[k] not in ("", "nan") else math.nan for r in rows]
@@ -344,6 +355,7 @@ def read_timeseries(path: Path, nominal_pressure: float) -> dict:
     contact = area if area and not math.isnan(area[-1]) else \
         [p / nominal_pressure for p in cols.get("contact_pressure_pa", [])]
     final = contact[-1] if contact else math.nan
+    cols["contact"] = contact
     cols["contact_fraction"] = [c / final if final > 0 else math.nan for c in contact]
     return cols
 

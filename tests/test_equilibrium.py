@@ -70,10 +70,15 @@ def test_strip_reaches_equilibrium_contact_at_the_quadrature_time(tmp_path):
 
     series = read_timeseries(tmp_path / "out" / "timeseries.csv", p0)
     metrics = [_parse_metric(m) for m in ("time_to_equilibrium_contact 0.9",
-                                          "equilibrium_fraction_at 1e4 s")]
+                                          "equilibrium_fraction_at 1e4 s",
+                                          "time_to_contact_area 0.5")]
     got = collect_metrics(metrics, s, series)
     assert got["time_to_equilibrium_contact_0.9_s"] == pytest.approx(measured, rel=1e-9)
     assert got["equilibrium_fraction_at_1e4s"] == pytest.approx(1.0, abs=1e-3)
+    # the load share (this law has no area) reaches 0.5 where p_cont = p0 / 2
+    u_50 = u0 * math.log(beta * e_star / (0.5 * p0))
+    t_50 = 1e-6 + quad(dt_du, u_50, 100e-6, limit=200)[0]
+    assert got["time_to_contact_area_0.5_s"] == pytest.approx(t_50, rel=1e-2)
 
 
 def test_equilibrium_area_is_persson_area_at_the_nominal_pressure():

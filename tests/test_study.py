@@ -6,6 +6,7 @@ import pytest
 
 from conftest import SCENES, run_cli
 from treadsim.errors import SceneError
+from treadsim.scene import load_scene
 from treadsim.study import load_study
 
 
@@ -100,3 +101,21 @@ values = [{ model = "exponential", beta = 0.5, u0 = "0.1 um" },
 """))
     assert [c.values["surface"] for c in s.cases] == ["smooth pair", "rough"]
     assert [c.scene.surface.u0 for c in s.cases] == pytest.approx([1e-7, 2e-5])
+
+
+def test_base_from_a_scene_file_with_changed_tables(tmp_path):
+    s = load_study(_write(tmp_path, """
+[base]
+from = "%s"
+time = { end = "1e7 s" }
+fluid = { viscosity = "1e-3 Pa*s" }
+
+[[sweep]]
+key = "load.nominal_pressure"
+values = ["0.1 MPa", "0.2 MPa"]
+""" % (SCENES / "block1.toml")))
+    block1 = load_scene(SCENES / "block1.toml")
+    for case in s.cases:
+        assert case.scene.time.end == 1e7 and case.scene.fluid.viscosity == 1e-3
+        assert case.scene.geometry == block1.geometry and case.scene.surface == block1.surface
+        assert case.scene.time.start == block1.time.start

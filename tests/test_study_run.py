@@ -78,8 +78,11 @@ def test_invalid_case_is_recorded_failed_and_the_others_finish(tmp_path):
     # eq. (10) for the strip: 1/u^2 - 1/u0^2 = 2 t p0 / (eta w^2), at t = 1 s, eta = 1
     u = (1 / 50e-6**2 + 2 * 1.0 * 1e5 / (1.0 * 0.01**2)) ** -0.5
     assert float(rows["1.0"]["separation_at_1s_m"]) == pytest.approx(u, rel=2e-3)
+    t = 1.0 * 0.01**2 / (2 * 1e5) * (1 / 2e-6**2 - 1 / 50e-6**2)  # eq. (10) solved for t
+    assert float(rows["1.0"]["time_to_separation_2um_s"]) == pytest.approx(t, rel=3e-3)
     assert (out / "report.md").read_text().count("| ") > 3
     assert (out / "histories.png").stat().st_size > 0
+    assert (out / "metric_final_separation_m_vs_fluid_viscosity.png").stat().st_size > 0
 
 
 def test_existing_results_need_resume(tmp_path):
@@ -122,3 +125,35 @@ def test_two_ranks_give_the_serial_results(tmp_path, uninterrupted):
     assert {line.split("group ")[1][0] for line in r.stdout.splitlines() if "group" in line} \
         == {"0", "1"}, "both ranks must take cases"
     assert os.path.exists(parallel / "report.md")
+
+
+@pytest.mark.mpi
+def test_a_long_case_does_not_hold_up_the_other_group(tmp_path):
+    """Dynamic dispatch: while one group runs the long first case, the other takes the rest."""
+    study = tmp_path / "study.toml"
+    study.write_text(STUDY.replace("VALUES", "[0.1, 1.0, 0.9, 0.8]")
+                     .replace('key = "fluid.viscosity"', 'key = "numerics.mesh_size"')
+                     .replace("mesh_size = 0.25", 'method = "full"'))
+    r = run_cli("study", study, "-o", tmp_path / "out", ranks=2)
+    assert r.returncode == 0, r.stderr
+    groups = {}
+    for line in r.stdout.splitlines():
+        if " done in " in line:
+            groups.setdefault(line.split("group ")[1][0], []).append(line.split("mesh_size=")[1])
+    long_group = next(g for g, sizes in groups.items() if "0.1" in sizes)
+    assert groups[long_group] == ["0.1"], groups
+    assert sorted(sum(groups.values(), [])) == ["0.1", "0.8", "0.9", "1.0"]
+
+
+def test_a_metric_added_later_is_filled_on_resume_without_solving(tmp_path):
+    study = _study(tmp_path, "[1.0]")
+    out = tmp_path / "out"
+    assert run_cli("study", study, "-o", out).returncode == 0
+    study.write_text(study.read_text().replace('"final_separation"]',
+                                               '"final_separation", "separation_at 10 s"]'))
+    r = run_cli("study", study, "-o", out, "--resume")
+    assert r.returncode == 0, r.stderr
+    assert " done in " not in r.stdout  # nothing solved again
+    # eq. (10) for the strip at t = 10 s, eta = 1 Pa s
+    u = (1 / 50e-6**2 + 2 * 10.0 * 1e5 / (1.0 * 0.01**2)) ** -0.5
+    assert float(_rows(out)[0]["separation_at_10s_m"]) == pytest.approx(u, rel=2e-3)

@@ -1,7 +1,8 @@
 """Study files and the study driver: sweeps of scene parameters run as one MPI batch.
 
-A study file (TOML) names a base scene (``base = "scenes/block1.toml"`` or an inline
-``[base]`` table), ``[[sweep]]`` axes (``key`` = a dotted scene path or ``hierarchy.levels``,
+A study file (TOML) names a base scene (``base = "scenes/block1.toml"``, an inline
+``[base]`` table, or both: ``[base]`` with ``from = "scenes/block1.toml"`` and the tables to
+change), ``[[sweep]]`` axes (``key`` = a dotted scene path or ``hierarchy.levels``,
 ``values`` = a list or ``{lin = [a, b, n]}`` / ``{log = [a, b, n]}``, optional ``labels`` to
 name the values, e.g. whole ``surface`` tables), ``combine`` = grid | zip,
 ``ranks_per_case`` and ``metrics``. Output (DESIGN.md s. 6): ``DIR/results.csv``, one row per
@@ -9,8 +10,8 @@ case, rewritten atomically after every finished case; ``DIR/cases/<id>/`` with e
 output and its ``result.json`` (written last: a case is finished exactly when it exists).
 
 Under ``mpiexec -n N`` the ranks form N / ranks_per_case groups; each group takes the next
-unclaimed case from a shared MPI counter as soon as it is free. This module plans and
-dispatches; the physics is in ``treadsim.run``.
+unclaimed case from a counter file in DIR (under a lock) as soon as it is free. This module
+plans and dispatches; the physics is in ``treadsim.run``.
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ METRICS = {
     "separation_at": ("time", "m"),
     "contact_area_at": ("time", ""),
     "contact_fraction_at": ("time", ""),
+    "time_to_contact_area": ("dimensionless", "s"),
     "time_to_equilibrium_contact": ("dimensionless", "s"),
     "equilibrium_fraction_at": ("time", ""),
     "final_separation": (None, "m"),
@@ -107,7 +109,7 @@ def _parse_metric(text) -> Metric:
             value = to_si(_number_or_text(arg.strip()), dim)
         except ValueError as e:
             raise SceneError("metrics", text, str(e)) from None
-        if name in ("time_to_contact", "time_to_equilibrium_contact") and not 0 < value <= 1:
+        if name.startswith("time_to_") and name != "time_to_separation" and not 0 < value <= 1:
             raise SceneError("metrics", text, "the contact fraction must be in (0, 1]")
     return Metric(name, value, text.strip())
 
@@ -203,10 +205,15 @@ def load_study(path: str | Path) -> Study:
     if isinstance(base_spec, str):
         base_path = (path.parent / base_spec)
         base, base_dir = read_toml(base_path), base_path.parent
-    elif isinstance(base_spec, dict):
+    elif isinstance(base_spec, dict) and isinstance(base_spec.get("from"), str):
+        base_path = (path.parent / base_spec["from"])
+        base = _merged(read_toml(base_path), {k: v for k, v in base_spec.items() if k != "from"})
+        base_dir = base_path.parent
+    elif isinstance(base_spec, dict) and "from" not in base_spec:
         base, base_dir = base_spec, path.parent
     else:
-        raise SceneError("base", base_spec, "must be a scene file name or an inline [base] table")
+        raise SceneError("base", base_spec, "must be a scene file name or an inline [base] table "
+                         "(with from = a scene file name to start from)")
     scene_from_dict(json.loads(json.dumps(base)), base_dir)  # the base itself must be valid
     axes = raw.get("sweep", [])
     if not isinstance(axes, list) or not axes:
@@ -252,9 +259,6 @@ def load_study(path: str | Path) -> Study:
         try:
             for k, v in values.items():
                 _apply(case_raw, k, v.value if isinstance(v, Labelled) else v)
-            for m in metrics:
-                if m.name == "time_to_separation":
-                    case_raw.setdefault("time", {}).setdefault("milestones", []).append(m.argument)
             scene = scene_from_dict(case_raw, base_dir)
         except UserError as e:
             invalid = str(e)
@@ -272,6 +276,14 @@ def load_study(path: str | Path) -> Study:
     except ValueError as e:
         raise SceneError("marks", raw["marks"], str(e)) from None
     return Study(path, raw.get("title", path.stem), keys, cases, rpc, metrics, marks)
+
+
+def _merged(scene: dict, changes: dict) -> dict:
+    """``scene`` with the tables of ``changes`` merged in key by key (other values replaced)."""
+    out = dict(scene)
+    for k, v in changes.items():
+        out[k] = _merged(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
 
 
 def _resolved(scene: Scene | None, key: str, value):
@@ -315,12 +327,17 @@ def collect_metrics(metrics: list, summary: dict, series: dict) -> dict:
     for m in metrics:
         if m.name == "time_to_contact":
             v = crossing_time(series["time_s"], series["contact_fraction"], m.argument)
+        elif m.name == "time_to_contact_area":
+            v = crossing_time(series["time_s"], series["contact"], m.argument)
         elif m.name == "time_to_equilibrium_contact":
             v = crossing_time(series["time_s"], of_equilibrium, m.argument) if eq else None
         elif m.name == "equilibrium_fraction_at":
             v = _interp_log_time(series["time_s"], of_equilibrium, m.argument) if eq else None
-        elif m.name == "time_to_separation":
+        elif m.name == "time_to_separation":  # the run's own milestone, else the series
             v = _lookup(ms.get("separation", {}), m.argument)
+            if v is None:
+                v = crossing_time(series["time_s"], [math.log(u) for u in series["separation_m"]],
+                                  math.log(m.argument))
         elif m.name == "separation_at":
             v = _interp_log_time(series["time_s"], series["separation_m"], m.argument, True)
         elif m.name == "contact_area_at":
@@ -374,7 +391,7 @@ def _write_results(study: Study, outdir: Path) -> None:
         for case in study.cases:
             result = outdir / "cases" / case.case_id / "result.json"
             if result.is_file():
-                rows.append(json.loads(result.read_text()))
+                rows.append(_with_metrics(study, case, outdir, json.loads(result.read_text())))
         tmp = outdir / f".results.csv.{os.getpid()}"
         with open(tmp, "w", newline="") as fh:
             w = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
@@ -384,6 +401,18 @@ def _write_results(study: Study, outdir: Path) -> None:
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, outdir / "results.csv")
+
+
+def _with_metrics(study: Study, case: Case, outdir: Path, row: dict) -> dict:
+    """A finished case's row, with metrics the study names but the row lacks (the study file
+    gained a metric since the case ran) computed from the case's stored output, no solve."""
+    missing = [m for m in study.metrics if m.column not in row]
+    folder = outdir / "cases" / case.case_id
+    if missing and row.get("status") == "done" and case.scene is not None:
+        summary = json.loads((folder / "summary.json").read_text())
+        series = read_timeseries(folder / "timeseries.csv", case.scene.load.nominal_pressure)
+        row = row | collect_metrics(missing, summary, series)
+    return row
 
 
 def _finish_case(study: Study, case: Case, outdir: Path, status: str, reason: str,
@@ -427,6 +456,25 @@ def _run_case(study: Study, case: Case, outdir: Path, comm, petsc_args) -> None:
         _finish_case(study, case, outdir, status, reason, metrics, time.perf_counter() - t0)
 
 
+def _claim_next(claims: Path) -> int:
+    """Take the next unclaimed case index from the counter file, under an exclusive lock.
+
+    A file on the output folder's filesystem (which results.csv needs anyway) rather than an
+    MPI one-sided counter: MPI passive-target atomics wait for the target rank to enter MPI,
+    so a long case on rank 0 kept every other group idle."""
+    import fcntl
+
+    with open(claims, "r+") as fh:
+        fcntl.flock(fh, fcntl.LOCK_EX)
+        index = int(fh.read() or 0)
+        fh.seek(0)
+        fh.write(str(index + 1))
+        fh.truncate()
+        fh.flush()
+        os.fsync(fh.fileno())
+    return index
+
+
 def run_study(study: Study, outdir: Path, resume: bool, petsc_args=()) -> None:
     """Run every unfinished case of ``study`` into ``outdir`` over MPI.COMM_WORLD."""
     from .fem import MPI
@@ -453,35 +501,22 @@ def run_study(study: Study, outdir: Path, resume: bool, petsc_args=()) -> None:
     todo = world.bcast(todo if world.rank == 0 else None, root=0)
     group = world.Split(world.rank // rpc, world.rank)
     leader = group.rank == 0
-    # a counter on rank 0 that every group leader increments to claim the next case
-    counter = MPI.Win.Allocate(8 if world.rank == 0 else 0, 8, comm=world)
+    claims = outdir / ".next_case"
     if world.rank == 0:
-        import numpy as np
-
-        np.frombuffer(counter.tomemory(), dtype="i8")[0] = 0
+        claims.write_text("0")
     world.Barrier()
-    import numpy as np
-
-    one, got = np.array([1], dtype="i8"), np.zeros(1, dtype="i8")
-    done_here = 0
     while True:
-        if leader:
-            counter.Lock(0)
-            counter.Fetch_and_op(one, got, 0, 0, MPI.SUM)
-            counter.Unlock(0)
-        index = group.bcast(int(got[0]) if leader else None, root=0)
+        index = group.bcast(_claim_next(claims) if leader else None, root=0)
         if index >= len(todo):
             break
         case = todo[index]
         _run_case(study, case, outdir, group, petsc_args)
-        done_here += 1
         if leader:
             status = json.loads((outdir / "cases" / case.case_id / "result.json").read_text())
             print(f"[{index + 1}/{len(todo)}, group {world.rank // rpc}] case {case.case_id} {status['status']} in "
                   f"{status['wall_time_s']:.1f} s: "
                   + ", ".join(f"{k}={v}" for k, v in case.values.items()), flush=True)
     world.Barrier()
-    counter.Free()
     group.Free()
     if world.rank == 0:
         _write_results(study, outdir)

@@ -76,8 +76,12 @@ def study_report(study, outdir: Path) -> None:
             pts = [(by_id[r["case_id"]].values[key], float(r[m.column])) for r in rows
                    if r["status"] == "done" and r.get(m.column) not in ("", None)
                    and r["case_id"] in by_id]
-            if not pts or not _numeric([p[0] for p in pts]):
+            if not pts:
                 continue
+            # labelled values (e.g. whole surface tables) go on the axis in the study's order
+            order = list(dict.fromkeys(c.values[key] for c in study.cases))
+            numeric = _numeric(order)
+            place = (lambda v: v) if numeric else order.index
             fig, ax = plt.subplots(figsize=(5.5, 4))
             others = [k for k in study.keys if k != key]
             groups = {}
@@ -86,13 +90,15 @@ def study_report(study, outdir: Path) -> None:
                 if c is None or r["status"] != "done" or r.get(m.column) in ("", None):
                     continue
                 g = ", ".join(f"{k.split('.')[-1]}={_fmt(c.values[k])}" for k in others)
-                groups.setdefault(g, []).append((c.values[key], float(r[m.column])))
+                groups.setdefault(g, []).append((place(c.values[key]), float(r[m.column])))
             for g, p in groups.items():
                 p.sort()
                 ax.plot([x for x, _ in p], [y for _, y in p], "o-", label=g or None)
-            xs = [p[0] for p in pts]
-            if min(xs) > 0 and max(xs) / min(xs) > 50:
+            xs = [place(p[0]) for p in pts]
+            if numeric and min(xs) > 0 and max(xs) / min(xs) > 50:
                 ax.set_xscale("log")
+            if not numeric:
+                ax.set_xticks(range(len(order)), [str(v) for v in order], fontsize=8)
             ys = [p[1] for p in pts]
             if min(ys) > 0 and max(ys) / min(ys) > 50:
                 ax.set_yscale("log")

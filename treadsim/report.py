@@ -33,6 +33,9 @@ def plot_histories(histories: dict, path: Path, title: str = "",
         area = h.get("contact_area_ratio")
         use_area = area is not None and len(area) and not math.isnan(area[-1])
         ax_c.semilogx(t, area if use_area else h["contact_fraction"], label=label)
+    if all(all(math.isnan(c) for c in h["contact_fraction"]) for h in histories.values()):
+        ax_c.text(0.5, 0.5, "no asperity contact:\nthe surfaces are smooth", ha="center",
+                  va="center", transform=ax_c.transAxes)
     ax_u.set(xlabel="time (s)", ylabel="mean separation u (m)")
     ax_c.set(xlabel="time (s)", ylabel="contact area A/A0 (or load share)")
     for ax in (ax_u, ax_c):

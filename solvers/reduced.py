@@ -173,16 +173,15 @@ class ResistanceTable:
 def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, block_area: float,
               viscosity: float, initial_separation: float, start: float, end: float,
               rtol: float, table_tolerance: float, table_points: int,
-              samples_per_decade: int = 20,
-              extra_times=(), milestones=()) -> dict:
+              samples_per_decade: int = 20, extra_times=()) -> dict:
     """Integrate ``du/dt = -(F_N - A_b p_cont(u)) u^3 phi_p(u) / (12 eta G(u))`` from u(0).
 
     Integration runs in ``(ln t, ln u)`` with scipy's Radau at relative tolerance ``rtol``;
     the table's range is extended downwards when ``u`` reaches its lower end.
 
     Returns:
-        dict of numpy arrays ``time_s``, ``separation_m``, ``rate_m_per_s``, and the
-        milestone times ``{separation: time}`` (s), the steps and table facts.
+        dict of numpy arrays ``time_s``, ``separation_m``, ``rate_m_per_s`` (sampled
+        ``samples_per_decade`` per decade, plus ``extra_times``) and the ODE ``steps``.
     """
     from scipy.integrate import solve_ivp
 
@@ -212,9 +211,8 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
                       method="Radau", rtol=rtol, atol=1e-30)
     y0 = math.log(first.y[0, -1])
     steps = 0
-    marks = [(lambda mm: (lambda s, y: y[0] - math.log(mm)))(m) for m in milestones]
     while True:
-        events = list(marks)
+        events = []
         if table.resolved:  # stop at the table's lower end, extend it, go on
             floor = math.log(table.u_table[0] * 1.0001)
             events.append(lambda s, y: y[0] - floor)
@@ -234,9 +232,5 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
                                       [start, end]]))
     times = times[(times >= start) & (times <= end)]
     u = np.exp(sol.sol(np.log(times))[0])
-    crossings = {}
-    for m, t_ev in zip(milestones, sol.t_events or []):
-        crossings[m] = float(math.exp(t_ev[0])) if len(t_ev) else None
     return {"time_s": times, "separation_m": u,
-            "rate_m_per_s": np.array([rate(x) for x in u]),
-            "milestone_times": crossings, "steps": steps, "equilibrium_separation_m": u_eq}
+            "rate_m_per_s": np.array([rate(x) for x in u]), "steps": steps}

@@ -198,8 +198,7 @@ def _run_reduced(scene, outdir, comm, petsc_args, closures, effects, pad, wall0,
                         initial_separation=s.load.initial_separation, start=s.time.start,
                         end=s.time.end, rtol=s.numerics.time_tolerance,
                         table_tolerance=s.numerics.table_tolerance,
-                        table_points=s.numerics.table_points, extra_times=s.time.outputs,
-                        milestones=s.time.milestones)
+                        table_points=s.numerics.table_points, extra_times=s.time.outputs)
     rows = _Rows(outdir, comm, closures, s.load.nominal_pressure, volume)
     v0 = volume(s.load.initial_separation)
 
@@ -226,8 +225,7 @@ def _run_reduced(scene, outdir, comm, petsc_args, closures, effects, pad, wall0,
                        rows.rows, stats, "completed", None, comm,
                        {"setup": wall_setup, "solve": wall_solve,
                         "total": wall_setup + wall_solve}, effects)
-    summary["reduced"] = {"table_points": len(table.u_table), "resistance_solves": table.solves,
-                          "equilibrium_separation_m": res["equilibrium_separation_m"]}
+    summary["reduced"] = {"table_points": len(table.u_table), "resistance_solves": table.solves}
     if comm.rank == 0:
         (outdir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         _plots(outdir, rows.rows, closures.has_area)

@@ -109,7 +109,7 @@ def _parse_metric(text) -> Metric:
             value = to_si(_number_or_text(arg.strip()), dim)
         except ValueError as e:
             raise SceneError("metrics", text, str(e)) from None
-        if name.startswith("time_to_") and name != "time_to_separation" and not 0 < value <= 1:
+        if dim == "dimensionless" and not 0 < value <= 1:
             raise SceneError("metrics", text, "the contact fraction must be in (0, 1]")
     return Metric(name, value, text.strip())
 
@@ -319,7 +319,6 @@ def collect_metrics(metrics: list, summary: dict, series: dict) -> dict:
     from .run import crossing_time
 
     out = {}
-    ms = summary.get("milestones", {})
     eq = (summary.get("equilibrium") or {}).get(
         "contact_area_ratio" if summary.get("contact_measure") == "area_ratio"
         else "contact_load_share")
@@ -333,11 +332,9 @@ def collect_metrics(metrics: list, summary: dict, series: dict) -> dict:
             v = crossing_time(series["time_s"], of_equilibrium, m.argument) if eq else None
         elif m.name == "equilibrium_fraction_at":
             v = _interp_log_time(series["time_s"], of_equilibrium, m.argument) if eq else None
-        elif m.name == "time_to_separation":  # the run's own milestone, else the series
-            v = _lookup(ms.get("separation", {}), m.argument)
-            if v is None:
-                v = crossing_time(series["time_s"], [math.log(u) for u in series["separation_m"]],
-                                  math.log(m.argument))
+        elif m.name == "time_to_separation":
+            v = crossing_time(series["time_s"], [math.log(u) for u in series["separation_m"]],
+                              math.log(m.argument))
         elif m.name == "separation_at":
             v = _interp_log_time(series["time_s"], series["separation_m"], m.argument, True)
         elif m.name == "contact_area_at":
@@ -350,14 +347,6 @@ def collect_metrics(metrics: list, summary: dict, series: dict) -> dict:
             v = summary.get("final", {}).get("contact_area_ratio")
         out[m.column] = v
     return out
-
-
-def _lookup(table: dict, x: float):
-    """Value of a milestone table whose keys are numbers written as strings."""
-    for k, v in table.items():
-        if math.isclose(float(k), x, rel_tol=1e-9):
-            return v
-    return None
 
 
 def read_timeseries(path: Path, nominal_pressure: float) -> dict:

@@ -9,7 +9,7 @@ export PATH := $(abspath $(VENV))/bin:$(PATH)
 
 venv: $(STAMP)
 
-$(STAMP): pyproject.toml tools/bootstrap
+$(STAMP): pyproject.toml constraints.txt tools/bootstrap
 	@tools/bootstrap $(VENV)
 	@touch $@
 

@@ -32,6 +32,7 @@ from treadsim.fem import MPI, PETSc, dolfinx  # noqa: F401 - import order (tread
 from dolfinx.fem.petsc import NonlinearProblem, assemble_residual, assign  # noqa: E402
 
 from treadsim.physics.film import FilmFields, drain_condition  # noqa: E402
+from treadsim.physics.friction import friction  # noqa: E402
 
 from .options import FILM_SPLIT, REAL_SPLIT, SolverOptions, transient_defaults  # noqa: E402
 from .stepping import History, bdf_coefficients  # noqa: E402
@@ -56,7 +57,7 @@ SLIDING_COLUMNS = ("sliding_distance_m", "friction_force_n", "normal_force_n",
 
 def sliding_row(sliding: tuple[float, float, float], t: float, contact_load: float,
                 fluid_load: float, drag: float, pressure_range: tuple[float, float],
-                cavitated_area_ratio: float = 0.0) -> dict:
+                cavitated_area_ratio: float = 0.0, disjoining_load: float = 0.0) -> dict:
     """The ``SLIDING_COLUMNS`` of a level at time ``t`` (s).
 
     Args:
@@ -65,18 +66,18 @@ def sliding_row(sliding: tuple[float, float, float], t: float, contact_load: flo
         drag: the film's drag on the substrate, int theta eta U/h + (h/2) dp/dx dA, N: the
             block's whole horizontal fluid force (docs/sliding.md).
         pressure_range: (min, max) of the fluid pressure, Pa.
+        disjoining_load: the load a disjoining film carries, int Pi dA, N.
 
-    ``friction_force_n`` is F_x, the force along +x (the substrate's direction) on the block:
-    the contact shear ``contact_coefficient * contact_load`` plus the drag;
-    ``normal_force_n`` is F_N = fluid_load + contact_load; ``friction_coefficient`` is
-    F_x / F_N (None while F_N <= 0).
+    ``friction_force_n`` is F_x, the force along +x (the substrate's direction) on the block
+    (``physics.friction.friction``); ``normal_force_n`` is F_N = fluid_load + contact_load +
+    disjoining_load; ``friction_coefficient`` is F_x / F_N (None while F_N <= 0).
     """
     velocity, start, mu_contact = sliding
-    normal = fluid_load + contact_load
-    friction = mu_contact * contact_load + drag
+    normal = fluid_load + contact_load + disjoining_load
+    force = friction(contact_load, drag, mu_contact)
     return {"sliding_distance_m": velocity * max(0.0, t - start),
-            "friction_force_n": friction, "normal_force_n": normal,
-            "friction_coefficient": friction / normal if normal > 0 else None,
+            "friction_force_n": force, "normal_force_n": normal,
+            "friction_coefficient": force / normal if normal > 0 else None,
             "min_fluid_pressure_pa": pressure_range[0],
             "max_fluid_pressure_pa": pressure_range[1],
             "cavitated_area_ratio": cavitated_area_ratio}

@@ -2,7 +2,8 @@
 
 The block is a rubber layer of thickness ``h0`` bonded to a rigid plate; its lower surface
 deflects as a Winkler layer with the effective modulus ``E_eff(x)`` of its block
-(``compliant_modulus``): ``u = Z + (h0 / E_eff) sigma``, ``sigma = p + p_cont(u)``, with the plate
+(``compliant_modulus``): ``u = Z + (h0 / E_eff) sigma``, ``sigma = p + p_cont(u) + Pi(u)``
+(``Pi`` a disjoining film's pressure, ``physics.interface``; 0 without one), with the plate
 position ``Z`` one global unknown. Unknowns (docs/compliant.md):
 
 - ``W``: log separation, ``u = u_s exp(W)`` (Lagrange P1), so ``u > 0`` by construction;
@@ -65,7 +66,8 @@ import ufl  # noqa: E402
 
 from treadsim.physics.film import (LUMPED, channel_depth,  # noqa: E402
                                    complementarity, drag_stress, drain_condition, flux_terms,
-                                   sliding_speed, storage, transport)
+                                   normal_stress, sliding_speed, storage, transport)
+from treadsim.physics.friction import friction  # noqa: E402
 from treadsim.physics.rheology import NEWTONIAN, FlowLaw  # noqa: E402
 from treadsim.physics.shape import shape_height_ufl  # noqa: E402
 
@@ -133,38 +135,23 @@ WALL_SEPARATION = 1e-9
 
 
 class WallContact:
-    """The contact of a smooth pair for a compliant layer: ``p0 exp(1 - u / u_wall)``, Pa.
+    """The contact law of a smooth pair for a compliant layer: ``p0 exp(1 - u / u_wall)``, Pa.
 
     A smooth pair has no contact law, but a soft layer's edges close (``p = 0`` there, so the
     layer pushes the surface down to the substrate). This stiff wall stands in for the
     constraint ``u >= 0`` and its reaction; it is negligible above a few ``u_wall`` and the
-    sealed edges sit at about ``u_wall``. Wraps the scene's ``Closures``; the flow factor and
-    the (absent) contact area are the scene's.
+    sealed edges sit at about ``u_wall``. It replaces the scene's absent contact law
+    (``Closures.with_contact``); it has no contact area.
     """
 
-    def __init__(self, closures, nominal_pressure: float, wall: float = WALL_SEPARATION):
-        self._c, self.p0, self.wall = closures, float(nominal_pressure), float(wall)
-        self.contact_choice = "wall"
-        self.flow_factor_choice = closures.flow_factor_choice
-        self.has_area = closures.has_area
+    def __init__(self, nominal_pressure: float, wall: float = WALL_SEPARATION):
+        self.p0, self.wall = float(nominal_pressure), float(wall)
 
-    def contact_pressure(self, u):
+    def pressure(self, u):
         return self.p0 * np.exp(1.0 - np.asarray(u, dtype=float) / self.wall)
 
-    def contact_pressure_derivative(self, u):
-        return -self.contact_pressure(u) / self.wall
-
-    def contact_area_ratio(self, u):
-        return self._c.contact_area_ratio(u)
-
-    def flow_factor(self, u):
-        return self._c.flow_factor(u)
-
-    def flow_factor_derivative(self, u):
-        return self._c.flow_factor_derivative(u)
-
-    def describe(self) -> dict:
-        return self._c.describe() | {"compliant_wall_separation_m": self.wall}
+    def pressure_derivative(self, u):
+        return -self.pressure(u) / self.wall
 
 
 LARGEST_LOG_GAP = 100.0
@@ -226,8 +213,12 @@ class CompliantFilm(FilmBlock):
         cavitating = cavitation_pressure is not None
         self.held = held_separation
         self.free_tilt = free_tilt
+        self.wall = None
+        """u_wall of a smooth pair's ``WallContact`` (m), None: the scene's contact law."""
         if closures.contact_choice == "none":
-            closures = WallContact(closures, nominal_pressure)
+            self.wall = WALL_SEPARATION
+            closures = closures.with_contact("wall", WallContact(nominal_pressure, self.wall),
+                                             {"compliant_wall_separation_m": self.wall})
         self.closures = closures
         self.eta, self.p0, self.h0 = float(viscosity), float(nominal_pressure), float(thickness)
         mesh = pad.mesh
@@ -311,29 +302,30 @@ class CompliantFilm(FilmBlock):
         # correction: a non-local deflection beyond the local one, m (0 here; the 3D block of
         # solvers/elastic_film.py sets it)
         self.correction = fn("correction")
-        balance = self.P + pc / self.p0 - lam - kappa * (u - self.correction) / self.u_s
+        sigma = normal_stress(pc, u, self.closures.interface)  # p_cont + Pi
+        balance = self.P + sigma / self.p0 - lam - kappa * (u - self.correction) / self.u_s
         forms, unknowns = [], [self.P, self.W, self.G]
         if free_tilt is not None:
             pivot, self.plate_length, lever = map(float, free_tilt)
             arm = pivot - ufl.SpatialCoordinate(mesh)[0]
             balance = balance + kappa * self.B * arm / self.plate_length
             # [int (x_p - x)(p + p_cont) dA - T F_x] / (F_N L_p), F_N = p0 A_blocks
-            moment = arm * (self.P + self.chi * pc / self.p0)
+            moment = arm * (self.P + self.chi * sigma / self.p0)
             if sliding is not None:
                 on = sliding_speed(self.t, 1.0, start)  # 1 while sliding: the friction acts
                 drag = drag_stress(self.law, self.speed, self.gap, self.p0 * self.P, fraction,
                                    fields.slot)
                 # the drag's moment only while sliding (at rest the drag is 0, but a power
                 # law's K (U/h)^n has an infinite derivative at U = 0: a NaN in this row)
-                moment = moment - lever * (mu_contact * on * self.chi * pc / self.p0
-                                           + ufl.conditional(ufl.gt(self.t, start), drag, 0.0)
-                                           / self.p0)
+                moment = moment - lever * friction(
+                    on * self.chi * pc, ufl.conditional(ufl.gt(self.t, start), drag, 0.0),
+                    mu_contact) / self.p0
             forms = [moment / self.plate_length * tilt_test[0] * inv_ab * dxv]
             unknowns.append(self.B)
             self.columns = self.columns + ("tilt_rad",)
         layer = balance / (1.0 + kappa) * w * inv_ab * dxv
         if held_separation is None:
-            force = (self.P + self.chi * (pc / self.p0 - 1.0)) * r * inv_ab * dxv
+            force = (self.P + self.chi * (sigma / self.p0 - 1.0)) * r * inv_ab * dxv
         else:  # Z = u_held: Lambda_ref = -(E_ref/h0) u_held = p0 (1 + kappa_r) G
             self.u_held = c(held_separation)
             force = (self.G + kappa_r / (1.0 + kappa_r) * self.u_held / self.u_s) * r * inv_ab \
@@ -472,7 +464,7 @@ class CompliantFilm(FilmBlock):
         """
         n = len(self.W.x.array)
         u = np.full(n, u0)
-        pc0 = float(self.closures.contact_pressure(np.array([u0]))[0])
+        pc0 = float(self.closures.normal_stress(np.array([u0]))[0])
         lam = (self.p0 + pc0 if self.held is None else 0.0) - self.e_ref / self.h0 * u0
         v = ufl.TestFunction(self.Vu)
         vec = dolfinx.fem.assemble_vector(dolfinx.fem.form(self.e_eff * v * self._dxv))
@@ -482,7 +474,7 @@ class CompliantFilm(FilmBlock):
         target = lam * e_node / self.e_ref
         lo = np.full(len(e_node), math.log(1e-6 * u0))
         hi = np.full(len(e_node), math.log(10.0 * u0))
-        f = lambda lu: (self.closures.contact_pressure(np.exp(lu))  # noqa: E731
+        f = lambda lu: (self.closures.normal_stress(np.exp(lu))  # noqa: E731
                         - e_node / self.h0 * np.exp(lu) - target)
         for _ in range(60):
             mid = 0.5 * (lo + hi)
@@ -593,7 +585,8 @@ class CompliantFilm(FilmBlock):
         self.min_separation = min(self.min_separation, lo)
         uc = self.sample_function(self.u_field, self._centre)
         self.final_plate_stress = self.plate_stress()
-        sliding = {} if self.sliding is None else self.friction_row(level.t, m["pc"])
+        sliding = {} if self.sliding is None else self.friction_row(level.t, m["pc"],
+                                                                      m["disjoining"])
         if self.free_tilt is not None:
             sliding["tilt_rad"] = self.tilt_rise() / self.plate_length
         return sliding | {"separation_m": m["u"], "contact_area_ratio": m["area"],
@@ -602,9 +595,9 @@ class CompliantFilm(FilmBlock):
                 "centre_separation_m": float(uc[0]) if uc is not None else None,
                 "plate_stress_pa": self.final_plate_stress, "volume_balance_error": balance}
 
-    def friction_row(self, t: float, contact_pressure: float) -> dict:
-        """The sliding columns at the last solve (time ``t``, s; ``contact_pressure`` the
-        blocks' mean p_cont, Pa)."""
+    def friction_row(self, t: float, contact_pressure: float, disjoining: float) -> dict:
+        """The sliding columns at the last solve (time ``t``, s; the blocks' means of p_cont
+        and of a disjoining film's Pi, Pa)."""
         contact_load = self.block_area * contact_pressure
         values = self.P.x.array[: self.n_owned]
         low = self.comm.allreduce(float(np.min(values, initial=np.inf)), op=MPI.MIN)
@@ -614,7 +607,7 @@ class CompliantFilm(FilmBlock):
         return sliding_row(self.sliding, t, contact_load,
                            self.p0 * self._integral_form(self._pad_pressure),
                            self._integral_form(self._drag), (self.p0 * low, self.p0 * high),
-                           cavitated)
+                           cavitated, self.block_area * disjoining)
 
     def field_spaces(self) -> dict:
         return {"separation": self.Vu, "pressure": self.Vu} | (
@@ -633,7 +626,7 @@ class CompliantFilm(FilmBlock):
             "final_plate_stress_pa": self.final_plate_stress,
             "fields": self.snapshot_name + (".bp" if dolfinx.has_adios2 else ".xdmf"),
             "centre_line_png": "centre_line.png",
-            "wall_separation_m": getattr(self.closures, "wall", None),
+            "wall_separation_m": self.wall,
             "linear_solver": self.linear_solver}}
 
     # --- derived quantities at the last solution --------------------------------------------
@@ -660,11 +653,16 @@ class CompliantFilm(FilmBlock):
         return self.comm.allreduce(dolfinx.fem.assemble_scalar(f), op=MPI.SUM)
 
     def block_means(self) -> dict:
-        """Block averages of the last solution: u (m), p, p_cont (Pa), A/A0 or None."""
+        """Block averages of the last solution: u (m), p, p_cont, a disjoining film's Pi (Pa),
+        A/A0 or None."""
         u = self.separation_nodes
-        area = self.closures.contact_area_ratio(u)
+        cl = self.closures
+        area = cl.contact_area_ratio(u)
+        pc = cl.contact_pressure(u)
         return {"u": self._block_mean(u), "p": self.p0 * self._block_mean(self.P.x.array),
-                "pc": self._block_mean(self.closures.contact_pressure(u)),
+                "pc": self._block_mean(pc),
+                "disjoining": 0.0 if cl.interface is None
+                else self._block_mean(cl.normal_stress(u) - pc),
                 "area": None if area is None else self._block_mean(area)}
 
     def extremes(self) -> tuple[float, float]:

@@ -39,6 +39,7 @@ from treadsim.fem import MPI, PETSc, dolfinx  # noqa: F401 - import order (tread
 import ufl  # noqa: E402
 
 from treadsim.physics.film import drag_stress, sliding_speed  # noqa: E402
+from treadsim.physics.friction import friction  # noqa: E402
 
 from .blocks import SolveResult, fraction_start  # noqa: E402
 from .compliant import CompliantFilm  # noqa: E402
@@ -112,9 +113,9 @@ class ElasticFilm(CompliantFilm):
             self._contact_nodes = dolfinx.fem.Function(self.Vu)
             on = sliding_speed(self.t, 1.0, sliding[1])
             fraction = self.Theta if cavitation_pressure is not None else 1.0
-            shear = (sliding[2] * on * self.chi * self._contact_nodes
-                     + drag_stress(self.law, self.speed, self.gap, self.p0 * self.P, fraction,
-                                  self.slot))
+            shear = friction(on * self.chi * self._contact_nodes,
+                             drag_stress(self.law, self.speed, self.gap, self.p0 * self.P,
+                                         fraction, self.slot), sliding[2])
             self._shear_form = dolfinx.fem.form(shear * v * self._dxv)
         self._saved_correction = np.zeros_like(self.correction.x.array)
         self.coupling_iterations, self.max_coupling_iterations, self.coupling_solves = 0, 0, 0
@@ -144,8 +145,8 @@ class ElasticFilm(CompliantFilm):
         return self._face.x.array.copy()
 
     def normal_stress(self) -> np.ndarray:
-        """sigma = p + p_cont(u) at the film's nodes of the last solve, Pa."""
-        return self.p0 * self.P.x.array + self.closures.contact_pressure(self.separation_nodes)
+        """sigma = p + p_cont(u) + Pi(u) at the film's nodes of the last solve, Pa."""
+        return self.p0 * self.P.x.array + self.closures.normal_stress(self.separation_nodes)
 
     def tangential_stress(self) -> np.ndarray | None:
         """tau at the film's nodes of the last solve (Pa, along +x on the rubber): the contact

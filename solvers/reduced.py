@@ -304,7 +304,8 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
               viscosity: float, initial_separation: float, start: float, end: float,
               rtol: float, table_tolerance: float, table_points: int,
               samples_per_decade: int = 20, extra_times=()) -> dict:
-    """Solve ``du/dt = f(u) = -(F_N - A_b p_cont(u)) u^3 phi_p(u) / (12 eta G(u))`` from u(0).
+    """Solve ``du/dt = f(u) = -(F_N - A_b sigma(u)) u^3 phi_p(u) / (12 eta G(u))`` from u(0),
+    ``sigma = p_cont + Pi`` the film's normal stress (``Closures.normal_stress``).
 
     The load is constant, so the ODE is autonomous and separable: the time to reach ``u`` is
     the integral ``t(u) = int_u^u0 du' / (-f(u'))``. It is computed by Gauss-Legendre
@@ -324,8 +325,8 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
         quadrature nodes.
     """
     load = nominal_pressure * block_area
-    p_cont, phi = closures.contact_pressure, closures.flow_factor
-    u_eq = equilibrium_separation(p_cont, nominal_pressure) if closures.contact_choice != "none" \
+    stress, phi = closures.normal_stress, closures.flow_factor
+    u_eq = equilibrium_separation(stress, nominal_pressure) if closures.has_normal_stress() \
         else None
     u0 = initial_separation
     opening = u_eq is not None and u_eq > u0
@@ -338,7 +339,7 @@ def integrate(table: ResistanceTable, closures, *, nominal_pressure: float, bloc
     def rate(u):
         u = np.asarray(u, dtype=float)
         g, _ = table(np.maximum(u, table.u_table[0]))
-        return -(load - block_area * p_cont(u)) * conductance(u, phi(u), viscosity) / g
+        return -(load - block_area * stress(u)) * conductance(u, phi(u), viscosity) / g
 
     band = LINEAR_BAND * u_eq if u_eq is not None else 0.0
     w_band = math.log(band) if band else -math.inf
@@ -502,12 +503,14 @@ class ReducedFilm:
         if self.sliding is not None:
             velocity, start, _ = self.sliding
             contact_load = self.contact_area * pc
+            film_load = self.contact_area * (float(cl.normal_stress(np.array([u]))[0]) - pc)
             drag = self.eta * sliding_speed(level.t, velocity, start) * self.area / u
             psi_max = self.comm.allreduce(float(np.max(self.table.psi.x.array, initial=0.0)),
                                           op=MPI.MAX)
             row |= sliding_row(self.sliding, level.t, contact_load,
-                               self.p0 * self.pad.block_area - contact_load, drag,
-                               (0.0, -level.rate * psi_max / self._block_conductance(u)))
+                               self.p0 * self.pad.block_area - contact_load - film_load, drag,
+                               (0.0, -level.rate * psi_max / self._block_conductance(u)),
+                               disjoining_load=film_load)
         return row
 
     def field_spaces(self) -> dict:

@@ -49,7 +49,8 @@ import ufl  # noqa: E402
 
 from treadsim.physics.film import (LUMPED, channel_depth,  # noqa: E402
                                    complementarity, drag_stress, drain_condition, flux_terms,
-                                   sliding_speed, storage, transport)
+                                   normal_stress, sliding_speed, storage, transport)
+from treadsim.physics.friction import friction  # noqa: E402
 from treadsim.physics.rheology import NEWTONIAN, FlowLaw  # noqa: E402
 from treadsim.physics.shape import shape_height_ufl  # noqa: E402
 
@@ -209,11 +210,14 @@ class RigidFilm(FilmBlock):
             dx_contact = ufl.Measure("dx", domain=mesh, subdomain_data=pad.cell_tags,
                                      metadata=LUMPED)(pad.groups["blocks"])
             pc_local = self.pc_local + self.dpc_local * (u_local - self.u_local_star)
+        interface = closures.interface
         if held_separation is None and free_tilt is None:
-            force = (self.P * inv_ab + (pc / self.p0 - 1.0) / self.area) * r * dx
+            sigma = normal_stress(pc, u, interface)
+            force = (self.P * inv_ab + (sigma / self.p0 - 1.0) / self.area) * r * dx
         elif held_separation is None:
+            sigma_local = normal_stress(pc_local, u_local, interface)
             force = ((self.P * inv_ab - 1.0 / self.area) * r * dx
-                     + pc_local / self.p0 * inv_ab * r * dx_contact)
+                     + sigma_local / self.p0 * inv_ab * r * dx_contact)
         else:  # the plate held: U = u_held / u_s
             self.u_held = c(held_separation)
             force = (self.U - self.u_held / self.u_s) / self.area * r * dx
@@ -231,14 +235,15 @@ class RigidFilm(FilmBlock):
             s_, arm = tilt_test[0], pivot - x
             scale = 1.0 / (self.p0 * self.block_area * self.plate_length)
             fluid_moment = arm * self.p0 * self.P
-            contact_moment = arm * pc_local
+            contact_moment = arm * normal_stress(pc_local, u_local, interface)
             if sliding is not None:
                 on = sliding_speed(self.t, 1.0, start)  # 1 while sliding: the friction acts
                 # the drag's moment only while sliding (at rest the drag is 0, but a power
                 # law's K (U/h)^n has an infinite derivative at U = 0: a NaN in this row)
                 fluid_moment = fluid_moment - self.lever_arm * ufl.conditional(
                     ufl.gt(self.t, start), drag, 0.0)
-                contact_moment = contact_moment - self.lever_arm * mu_contact * on * pc_local
+                contact_moment = contact_moment - self.lever_arm * friction(on * pc_local, 0.0,
+                                                                            mu_contact)
             moment = (fluid_moment * scale * s_ * dx + contact_moment * scale * s_ * dx_contact)
             forms.append(moment)
             unknowns.append(self.B)
@@ -308,16 +313,19 @@ class RigidFilm(FilmBlock):
         local = self._local_separation(u, rise)[: self._n_owned]
         return self.comm.allreduce(float(local.min(initial=np.inf)), op=MPI.MIN)
 
-    def _mean_local_contact(self, u: float, rise: float) -> tuple[float, float | None]:
-        """Blocks' means (lumped) of p_cont (Pa) and A/A0 (None without an area) of the local
-        separation of a free tilt."""
+    def _mean_local_contact(self, u: float, rise: float) -> tuple[float, float | None, float]:
+        """Blocks' means (lumped) of p_cont (Pa), A/A0 (None without an area) and the
+        disjoining pressure Pi (Pa) of the local separation of a free tilt."""
         local = self._local_separation(u, rise)[: self._n_owned]
         cl, m = self.closures, self._block_mass
         area = cl.contact_area_ratio(local)
         sums = self.comm.allreduce(np.array([
             float(np.dot(m, cl.contact_pressure(local))),
-            float(np.dot(m, area)) if area is not None else 0.0]), op=MPI.SUM)
-        return sums[0] / self.block_area, (None if area is None else sums[1] / self.block_area)
+            float(np.dot(m, area)) if area is not None else 0.0,
+            float(np.dot(m, cl.normal_stress(local) - cl.contact_pressure(local)))]),
+            op=MPI.SUM)
+        return (sums[0] / self.block_area,
+                None if area is None else sums[1] / self.block_area, sums[2] / self.block_area)
 
     @property
     def dofs(self) -> int:
@@ -488,38 +496,44 @@ class RigidFilm(FilmBlock):
         cl, (u, rise) = self.closures, self._parts(level.u)
         if self.free_tilt is None:
             pc = float(cl.contact_pressure(np.array([u]))[0])
+            film = float(cl.normal_stress(np.array([u]))[0]) - pc  # a disjoining film's Pi
             area = cl.contact_area_ratio(np.array([u]))
             area = float(area[0]) if area is not None else None
         else:
-            pc, area = self._mean_local_contact(u, rise)
+            pc, area, film = self._mean_local_contact(u, rise)
         row = {"separation_m": u,
                "contact_area_ratio": area,
                "contact_pressure_pa": pc,
                "fluid_pressure_pa": self.mean_block_pressure() if self._solved
-               else (0.0 if self.held is not None else self.p0 - pc),
+               else (0.0 if self.held is not None else self.p0 - pc - film),
                "fluid_volume_m3": self.fluid_volume(level.u)}
         if self.sliding is not None:
-            row |= self.friction_row(level.t, pc)
+            row |= self.friction_row(level.t, pc, film)
         if self.free_tilt is not None:
             row |= {"tilt_rad": rise / self.plate_length,
                     "smallest_gap_m": self.smallest_gap(level.u)}
         return row
 
-    def friction_row(self, t: float, contact_pressure: float) -> dict:
-        """The sliding columns at the last solve (time ``t``, s; before the first solve the
-        film carries p0 - p_cont uniformly, or nothing when held)."""
+    def friction_row(self, t: float, contact_pressure: float, disjoining: float) -> dict:
+        """The sliding columns at the last solve (time ``t``, s; the blocks' means of p_cont
+        and Pi, Pa; before the first solve the film carries p0 - p_cont - Pi uniformly, or
+        nothing when held)."""
         contact_load = self.block_area * contact_pressure
+        film_load = self.block_area * disjoining
         if not self._solved:
-            fluid = 0.0 if self.held is not None else self.p0 * self.block_area - contact_load
+            fluid = (0.0 if self.held is not None
+                     else self.p0 * self.block_area - contact_load - film_load)
             mean = fluid / self.block_area
-            return sliding_row(self.sliding, t, contact_load, fluid, 0.0, (mean, mean))
+            return sliding_row(self.sliding, t, contact_load, fluid, 0.0, (mean, mean),
+                               disjoining_load=film_load)
         fluid = self.p0 * self.integral_form(self._pad_pressure)
         drag = self.integral_form(self._drag)
         values = self.P.x.array
         low = self.comm.allreduce(float(np.min(values, initial=np.inf)), op=MPI.MIN)
         high = self.comm.allreduce(float(np.max(values, initial=-np.inf)), op=MPI.MAX)
         return sliding_row(self.sliding, t, contact_load, fluid, drag,
-                           (self.p0 * low, self.p0 * high), self.cavitated_area_ratio())
+                           (self.p0 * low, self.p0 * high), self.cavitated_area_ratio(),
+                           film_load)
 
     def cavitated_area_ratio(self) -> float:
         """The pad's area where theta < 1 (lumped, vertex by vertex) over its area; 0 in the

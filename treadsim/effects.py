@@ -58,6 +58,7 @@ from .errors import SceneError
 from .geometry import estimate_elements
 from .geometry.kinds import kind_of, pad_mean_psi, resolves_channels
 from .physics.closures import SPECTRAL_MODELS, check_choice, equilibrium_separation, richest_choices
+from .physics.interface import interface_law
 from .physics.drainage import (equivalent_half_width, power_law_separation, smooth_separation,
                                stall_separation)
 from .physics.rheology import flow_law
@@ -75,6 +76,8 @@ R/h0 = 8 twice as much as the layer says, all of it within ~h0 of the rim)."""
 FRICTION_MOMENT_RATIO = 0.1
 """A friction moment ``F_x h0`` above this fraction of ``F_N L`` tilts the block."""
 CLOSURE_EFFECTS = ("contact", "flow_factor")
+DISJOINING_NEGLIGIBLE = 1e-3
+"""A disjoining pressure below this fraction of p0 at the film's end state changes nothing."""
 
 
 def _effect(choice, reason, **numbers) -> dict:
@@ -195,8 +198,8 @@ def block_effect(scene, closures) -> dict:
     e_eff = E * (1.0 + mean_psi / h0**2)
     deflection = s.load.nominal_pressure * h0 / e_eff
     u_final = u_end
-    if closures.contact_choice != "none":
-        u_eq = equilibrium_separation(closures.contact_pressure, s.load.nominal_pressure)
+    if closures.has_normal_stress():
+        u_eq = equilibrium_separation(closures.normal_stress, s.load.nominal_pressure)
         if u_eq is not None:
             u_final = max(u_eq, u_end)
     ratio = deflection / u_final
@@ -217,6 +220,58 @@ def block_effect(scene, closures) -> dict:
                        + _winkler_limits(width / h0, moment), **numbers)
     return _effect("rigid", f"the layer deflects {deflection:.3g} m, only {ratio:.3g} x the "
                    f"final film (threshold {DEFLECTION_OVER_FILM:g})", **numbers)
+
+
+def interface_effect(scene, closures) -> dict:
+    """The interface effect: a disjoining film's pressure ``Pi`` beside the contact
+    (``interface.model``, not an ``auto`` field), off where it stays below
+    ``DISJOINING_NEGLIGIBLE`` p0 at the film the squeeze-out ends at; ``closures`` are the
+    scene's contact closures (without the interface).
+
+    Raises:
+        SceneError: an attractive film (A_H < 0) with nothing to stop it: no contact law, or a
+            contact law that never outweighs the attraction (no equilibrium).
+    """
+    s = scene
+    law = interface_law(s.interface)
+    if law is None:
+        return _effect("none", "interface.model = 'none': no disjoining pressure")
+    p0 = s.load.nominal_pressure
+    _, u_end = film_estimate(s)
+    contact_eq = (equilibrium_separation(closures.contact_pressure, p0)
+                  if closures.contact_choice != "none" else None)
+    with_film = closures.with_interface(law)
+    u_eq = equilibrium_separation(with_film.normal_stress, p0)
+    alone = law.equilibrium(p0)
+    scale = roughness_scale(s.surface)
+    numbers = {"film_equilibrium_m": alone, "equilibrium_m": u_eq,
+               "contact_equilibrium_m": contact_eq, "roughness_scale_m": scale,
+               "smooth_film_at_end_m": u_end}
+    if u_eq is None:
+        field = ("interface.hamaker_constant" if law.model == "van-der-waals"
+                 else "interface.pressure_scale")
+        value = getattr(s.interface, field.split(".")[1])
+        raise SceneError(field, value, "an attractive film needs a contact law that "
+                         "outweighs it (surface.model with roughness): nothing stops the film "
+                         "at u > 0" if contact_eq is None else "the attraction outweighs the "
+                         "contact law at every separation: no equilibrium at u > 0")
+    final = max(u_eq, u_end)
+    share = abs(float(law.pressure(final))) / p0
+    numbers["pressure_over_load_at_end"] = share
+    what = (f"Pi = A_H / (6 pi h^3) (A_H = {law.hamaker_constant:.3g} J"
+            + (", attractive: the film dewets" if law.hamaker_constant < 0 else "") + ")"
+            if law.model == "van-der-waals" else
+            f"Pi = P_s exp(-h / lambda) (P_s = {law.pressure_scale:.3g} Pa, lambda = "
+            f"{law.decay_length:.3g} m)")
+    if share < DISJOINING_NEGLIGIBLE:
+        return _effect("none", f"{what}: |Pi| at the film's end ({final:.3g} m) is only "
+                       f"{share:.3g} x p0 (threshold {DISJOINING_NEGLIGIBLE:g})", **numbers)
+    where = (f"alone it carries p0 at h_eq = {alone:.3g} m" if alone is not None
+             else "it never carries p0 alone")
+    end = (f"; the load balance ends at {u_eq:.3g} m"
+           + (f" (the asperities alone: {contact_eq:.3g} m)" if contact_eq else ""))
+    return _effect(law.model, f"{what}: {where}{end}; |Pi| = {share:.3g} x p0 there",
+                   **numbers)
 
 
 def _winkler_limits(aspect: float, moment: float) -> str:

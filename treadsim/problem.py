@@ -12,10 +12,12 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass
 
-from .effects import (block_effect, cavitation_effect, closure_effects, method_effect,
-                      resolve_levels, rheology_effect, sliding_effect, tilt_effect)
+from .effects import (block_effect, cavitation_effect, closure_effects, interface_effect,
+                      method_effect, resolve_levels, rheology_effect, sliding_effect,
+                      tilt_effect)
 from .errors import SceneError
 from .physics.closures import Closures, closures_for_scene
+from .physics.interface import interface_law
 from .scene import Scene
 
 NOT_SIMULATED_YET = (
@@ -61,7 +63,7 @@ class Problem:
             ``numerics.method`` and each level's ``treatment``.
         closures: the ``physics.closures.Closures`` of those decisions.
         effects: the effects record of summary.json, in this order: contact, flow_factor,
-            block, tilt, sliding, cavitation, rheology, method, level_1, ...; each ``{"choice", "reason", "numbers"}``.
+            block, tilt, sliding, cavitation, rheology, interface, method, level_1, ...; each ``{"choice", "reason", "numbers"}``.
     """
 
     scene: Scene
@@ -94,12 +96,16 @@ def resolve(scene: Scene) -> Problem:
         scene.effects, contact=effects["contact"]["choice"],
         flow_factor=effects["flow_factor"]["choice"]))
     closures = closures_for_scene(scene)
+    interface = interface_effect(scene, closures)  # before the block: its film ends higher
+    if interface["choice"] != "none":
+        closures = closures.with_interface(interface_law(scene.interface))
     effects["block"] = block_effect(scene, closures)
     effects["tilt"] = tilt_effect(scene, effects["block"]["choice"])
     effects["sliding"] = sliding_effect(scene, effects["block"]["choice"],
                                         effects["tilt"]["choice"])
     effects["cavitation"] = cavitation_effect(scene, effects["sliding"]["choice"])
     effects["rheology"] = rheology_effect(scene)
+    effects["interface"] = interface
     effects["method"] = method_effect(scene, effects["block"]["choice"],
                                       effects["sliding"]["choice"], effects["tilt"]["choice"],
                                       effects["rheology"]["choice"])

@@ -255,6 +255,36 @@ FLUID_FIELDS = {
 ``cavitation_pressure`` (which every model takes)."""
 
 
+INTERFACE_MODELS = ("none", "van-der-waals", "exponential")
+"""The disjoining-pressure laws of ``[interface] model`` (treadsim/physics/interface.py)."""
+
+
+@dataclass
+class Interface:
+    model: str = _f("choice", "none", choices=INTERFACE_MODELS,
+                    doc="disjoining pressure of a thin film, carried beside p_cont: none | "
+                        "van-der-waals (hamaker_constant) | exponential (pressure_scale, "
+                        "decay_length); docs/model.md")
+    hamaker_constant: float | None = _f("energy", None, lo=-1e-17, lo_open=False, hi=1e-17,
+                                        doc="van-der-waals: A_H of Pi = A_H / (6 pi h^3), J "
+                                            "(> 0: a wetting film that stops at "
+                                            "(A_H / (6 pi p0))^(1/3); < 0: it dewets); not 0")
+    pressure_scale: float | None = _f("pressure", None, lo=0,
+                                      doc="exponential: P_s of Pi = P_s exp(-h / decay_length), "
+                                          "Pa")
+    decay_length: float | None = _f("length", None, lo=0, hi=1e-6,
+                                    doc="exponential: the decay length, m (hydration forces: "
+                                        "0.2-1 nm)")
+
+
+INTERFACE_FIELDS = {
+    "none": (set(), set()),
+    "van-der-waals": ({"hamaker_constant"}, set()),
+    "exponential": ({"pressure_scale", "decay_length"}, set()),
+}
+"""interface model -> (required fields, optional fields) besides ``model``."""
+
+
 @dataclass
 class Load:
     nominal_pressure: float = _f("pressure", 0.16e6, lo=0,
@@ -357,6 +387,7 @@ class Scene:
     rubber: Rubber = _f("section:Rubber", Rubber)
     surface: Surface = _f("section:Surface", Surface)
     fluid: Fluid = _f("section:Fluid", Fluid)
+    interface: Interface = _f("section:Interface", Interface)
     load: Load = _f("section:Load", Load)
     block: Block = _f("section:Block", Block)
     sliding: Sliding = _f("section:Sliding", Sliding)
@@ -373,7 +404,7 @@ class Scene:
         return d
 
 
-_SECTIONS = {c.__name__: c for c in (Level, Shape, Geometry, Rubber, Surface, Fluid, Load,
+_SECTIONS = {c.__name__: c for c in (Level, Shape, Geometry, Rubber, Surface, Fluid, Interface, Load,
                                       Block, Sliding, Friction, Time, Effects, Numerics)}
 
 
@@ -540,6 +571,11 @@ def _load(cls, data: dict, prefix: str, base: Path | None):
     elif cls is Fluid:
         _check_kind_fields(prefix, obj.model, set(data) - {"cavitation_pressure"},
                            FLUID_FIELDS)
+    elif cls is Interface:
+        _check_kind_fields(prefix, obj.model, set(data), INTERFACE_FIELDS)
+        if obj.hamaker_constant == 0:
+            raise SceneError(f"{prefix}.hamaker_constant", 0.0, "must not be 0 (no film force: "
+                             "use interface.model = 'none')")
     return obj
 
 
@@ -765,6 +801,9 @@ def reference_markdown() -> str:
               "takes `cavitation_pressure`):", ""]
     lines += [f"- `{k}`: {', '.join(sorted(r)) or '-'}; {', '.join(sorted(o)) or '-'}"
               for k, (r, o) in FLUID_FIELDS.items()]
+    lines += ["", "Which interface fields each model takes (required; optional):", ""]
+    lines += [f"- `{k}`: {', '.join(sorted(r)) or '-'}; {', '.join(sorted(o)) or '-'}"
+              for k, (r, o) in INTERFACE_FIELDS.items()]
     return "\n".join(lines) + "\n"
 
 

@@ -21,6 +21,7 @@ DIMENSIONS = {
     "wavenumber": "1/m",
     "spectrum": "m**4",
     "angle": "rad",
+    "energy": "J",
     "dimensionless": "",
 }
 

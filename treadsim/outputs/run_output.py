@@ -344,17 +344,22 @@ def separation_crossing_time(times, separations, level: float) -> float | None:
 
 
 def equilibrium(closures, p0: float) -> dict | None:
-    """The squeezed-out state, where the asperities carry the whole load: separation (m)
-    from ``p_cont(u) = p0``, its A/A0 (None without an area) and its load share (1); None
-    without a contact law."""
+    """The squeezed-out state, where the asperities (and a disjoining film) carry the whole
+    load: separation (m) from ``p_cont(u) + Pi(u) = p0``, its A/A0 (None without an area)
+    and the asperities' share of the load; None where no such state exists (no contact law
+    and no repulsive film)."""
     from ..physics.closures import equilibrium_separation
 
-    if closures.contact_choice == "none":
+    if not closures.has_normal_stress():
         return None
-    u_eq = equilibrium_separation(closures.contact_pressure, p0)
+    u_eq = equilibrium_separation(closures.normal_stress, p0)
+    if u_eq is None:
+        return None
     area = closures.contact_area_ratio([u_eq])
+    share = 1.0 if closures.interface is None else \
+        float(closures.contact_pressure([u_eq])[0]) / p0
     return {"separation_m": u_eq, "contact_area_ratio": None if area is None else float(area[0]),
-            "contact_load_share": 1.0}
+            "contact_load_share": share}
 
 
 def milestones(rows: list[dict], separations: list[float], has_area: bool,

@@ -30,11 +30,26 @@ class Closures:
     """
 
     def __init__(self, contact_choice: str, flow_factor_choice: str, *, contact, flow,
-                 info: dict):
+                 info: dict, interface=None):
         self.contact_choice = contact_choice
         self.flow_factor_choice = flow_factor_choice
         self._contact, self._flow, self._info = contact, flow, info
+        self.interface = interface
+        """The disjoining law (``physics.interface``), None: none. ``closures_for_scene``
+        builds the closures without it; ``treadsim.problem.resolve`` adds it when the
+        interface effect is on (``with_interface``)."""
         self.has_area = hasattr(contact, "area")
+
+    def with_interface(self, interface) -> "Closures":
+        """The same closures with the disjoining law ``interface`` (None: without one)."""
+        return Closures(self.contact_choice, self.flow_factor_choice, contact=self._contact,
+                        flow=self._flow, info=self._info, interface=interface)
+
+    def with_contact(self, contact_choice: str, contact, info: dict) -> "Closures":
+        """The same closures with another contact law (a compliant layer's wall) and ``info``
+        added."""
+        return Closures(contact_choice, self.flow_factor_choice, contact=contact,
+                        flow=self._flow, info=self._info | info, interface=self.interface)
 
     def contact_pressure(self, u):
         """Asperity contact pressure p_cont(u), Pa."""
@@ -43,6 +58,25 @@ class Closures:
     def contact_pressure_derivative(self, u):
         """d p_cont / du, Pa/m (<= 0)."""
         return self._contact.pressure_derivative(np.asarray(u, dtype=float))
+
+    def normal_stress(self, u):
+        """The film's normal stress beside the fluid pressure: p_cont(u) + Pi(u), Pa (what a
+        structure's balance takes; ``physics.film.normal_stress`` in UFL)."""
+        pressure = self.contact_pressure(u)
+        if self.interface is None:
+            return pressure
+        return pressure + self.interface.pressure(np.asarray(u, dtype=float))
+
+    def normal_stress_derivative(self, u):
+        """d(p_cont + Pi)/du, Pa/m."""
+        slope = self.contact_pressure_derivative(u)
+        if self.interface is None:
+            return slope
+        return slope + self.interface.pressure_derivative(np.asarray(u, dtype=float))
+
+    def has_normal_stress(self) -> bool:
+        """Whether anything but the fluid carries load (a contact law or a disjoining film)."""
+        return self.contact_choice != "none" or self.interface is not None
 
     def contact_area_ratio(self, u):
         """Relative contact area A/A0(u), or None when the contact model has no area."""
@@ -59,7 +93,8 @@ class Closures:
     def describe(self) -> dict:
         """Choices and the numbers behind them, for summary.json (SI)."""
         return {"contact": self.contact_choice, "flow_factor": self.flow_factor_choice,
-                "has_area": self.has_area, **self._info}
+                "has_area": self.has_area, **self._info,
+                **({"interface": self.interface.describe()} if self.interface else {})}
 
 
 class NoContact:
@@ -222,21 +257,32 @@ def check_load_range(scene, closures: Closures, spectrum=None, table=None) -> No
                          f"below {conducts:.3g} m (phi_p = 0): must be >= {conducts:.3g} m")
 
 
-def equilibrium_separation(contact_pressure, p0: float) -> float | None:
-    """The separation where the asperities carry the whole load, ``p_cont(u) = p0`` (m);
-    None for a contact law that is 0 everywhere.
+EQUILIBRIUM_RANGE = (1e-12, 1.0)
+"""Separations (m) searched for the equilibrium."""
+
+
+def equilibrium_separation(normal_stress, p0: float) -> float | None:
+    """The separation where the film's normal stress carries the whole load,
+    ``p_cont(u) + Pi(u) = p0`` (m): the largest root, the one a squeeze approaches from above
+    (below an attractive disjoining film's, a second root is unstable); None where the stress
+    never reaches p0 (no contact law; an attractive film with no contact).
 
     Args:
-        contact_pressure: p_cont(u) (Pa) of an array of separations (m).
+        normal_stress: p_cont(u) + Pi(u) (Pa) of an array of separations (m)
+            (``Closures.normal_stress``; ``Closures.contact_pressure`` for the asperities'
+            own).
         p0: the nominal pressure, Pa.
     """
     from scipy.optimize import brentq
 
-    lo, hi = 1e-12, 1.0
-    f = lambda lu: math.log(max(float(contact_pressure(np.array([math.exp(lu)]))[0]), 1e-300)
-                            ) - math.log(p0)  # noqa: E731
-    if float(contact_pressure(np.array([lo]))[0]) <= 0.0:
-        return None
+    lo, hi = EQUILIBRIUM_RANGE
+    f = lambda lu: float(normal_stress(np.array([math.exp(lu)]))[0]) / p0 - 1.0  # noqa: E731
     if f(math.log(hi)) > 0:
         return hi
-    return math.exp(brentq(f, math.log(lo), math.log(hi), xtol=1e-12))
+    grid = np.linspace(math.log(hi), math.log(lo), 481)  # 20 per decade, downwards
+    values = normal_stress(np.exp(grid)) / p0 - 1.0
+    above = np.flatnonzero(values > 0)
+    if len(above) == 0:
+        return None
+    k = above[0]  # values[k - 1] <= 0 < values[k]
+    return math.exp(brentq(f, grid[k], grid[k - 1], xtol=1e-14, rtol=1e-13))

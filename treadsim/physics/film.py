@@ -286,6 +286,15 @@ def flux_terms(scene=None, effects=None) -> list[FluxTerm]:
     return terms
 
 
+def normal_stress(contact, separation, interface=None):
+    """The film's normal stress on the structure beside the fluid pressure (Pa, UFL): the
+    asperities' ``contact`` (the block model's p_cont, linearized at the Newton iterate) plus a
+    disjoining film's ``Pi(separation)`` (``physics.interface``: exact in UFL, so its Jacobian
+    is UFL's derivative); ``contact`` alone without an ``interface``. Every structure's
+    balance rows take it; the asperities' friction takes ``contact`` alone."""
+    return contact if interface is None else contact + interface.pressure(separation)
+
+
 def complementarity(pressure, cavitation_pressure, pressure_scale, fraction):
     """The JFO / Elrod-Adams condition as one row per vertex, ``min(pi, 1 - theta)`` with
     ``pi = (p - p_cav) / pressure_scale`` (dimensionless): zero exactly when ``p >= p_cav``,

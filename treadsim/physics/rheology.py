@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 NEWTONIAN, POWER_LAW, HERSCHEL_BULKLEY = "newtonian", "power-law", "herschel-bulkley"
-FLUID_MODELS = (NEWTONIAN, POWER_LAW, HERSCHEL_BULKLEY)
+"""The laws of the scene's ``fluid.model`` (``treadsim.scene.FLUID_MODELS``, the schema)."""
 
 
 def _positive(x):

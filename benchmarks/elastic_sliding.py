@@ -36,7 +36,8 @@ from treadsim.fem import MPI  # noqa: F401 - import order (treadsim.fem)
 from treadsim.geometry import build_pad  # noqa: E402
 from treadsim.outputs.run_output import friction_metrics  # noqa: E402
 from treadsim.problem import resolve  # noqa: E402
-from treadsim.run import _block_model, _step_control  # noqa: E402
+from treadsim.run import _step_control  # noqa: E402
+from treadsim.solvers.structures import film_model, film_setting  # noqa: E402
 from treadsim.scene import load_scene  # noqa: E402
 from treadsim.solvers.integrate import Stats, integrate  # noqa: E402
 
@@ -64,7 +65,8 @@ def sliding_run(pad_number: int, block: str, mesh_size: float, slide: float):
     s = problem.scene
     wall = time.perf_counter()
     pad = build_pad(s.geometry, s.numerics, MPI.COMM_WORLD)
-    model = _block_model(s, problem.closures, problem.effects, pad, [], 1.0)
+    model = film_model(film_setting(s, problem.closures, problem.effects, pad, []), problem.method,
+                      problem.block)
     line = model.centre_line(401)
     x_nodes = model.Vu.tabulate_dof_coordinates()[:, 0]
     rows, profiles = [], {}

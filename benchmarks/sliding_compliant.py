@@ -29,7 +29,8 @@ from compliant_cases import compliant_scene  # noqa: E402
 from treadsim.geometry import build_pad  # noqa: E402
 from treadsim.physics.closures import equilibrium_separation  # noqa: E402
 from treadsim.problem import resolve  # noqa: E402
-from treadsim.run import _block_model, _step_control  # noqa: E402
+from treadsim.run import _step_control  # noqa: E402
+from treadsim.solvers.structures import film_model, film_setting  # noqa: E402
 from treadsim.solvers.integrate import Stats, integrate  # noqa: E402
 
 L, U, P0 = 0.025, 1e-3, 1.6e5
@@ -61,7 +62,8 @@ def sliding_run(start: float, mesh_size: float = 2.0, lengths: float = 4.0, tilt
     problem = resolve(_scene(start, mesh_size, lengths, tilt))
     s = problem.scene
     pad = build_pad(s.geometry, s.numerics, MPI.COMM_WORLD)
-    block = _block_model(s, problem.closures, problem.effects, pad, [], 1.0)
+    block = film_model(film_setting(s, problem.closures, problem.effects, pad, []), problem.method,
+                      problem.block)
     line = block.centre_line()
     rows, profiles = [], {}
 

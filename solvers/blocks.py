@@ -16,7 +16,8 @@ the ``FilmFields`` of its gap and pressure) and adds its own rows (for a 3D body
 displacement of the body, the gap ``h = u + d`` from its contact face), then calls
 ``setup_problem``. It implements the ``BlockModel`` methods (initial state, one step,
 save/restore, error norm; a row of the time series, the fields to snapshot, its summary facts)
-and is chosen in ``treadsim/run.py`` (``_block_model``) from the resolved ``effects.block``.
+and is one builder in ``solvers/structures.py``'s ``STRUCTURES``, chosen by the resolved
+``effects.block``.
 """
 
 from __future__ import annotations
@@ -222,6 +223,21 @@ class Reported(Protocol):
     def facts(self) -> dict:
         """The method's own numbers for summary.json, as ``{section: {...}}`` (may be empty)."""
 
+    def structure_numbers(self) -> dict:
+        """Numbers the built structure adds to its effect's ``numbers`` in summary.json (a
+        compliant layer's blocks and moduli; may be empty)."""
+
+    def given_options(self) -> dict | None:
+        """The PETSc options the method's solver was given (summary.json's provenance)."""
+
+    profile: tuple | None
+    """``(axis label, log scale)`` of the centre-line profiles of ``sample`` (None: none)."""
+    line_samples: object
+    """None, or a method ``(points) -> {column: values}`` of ``centre_line.csv``."""
+
+    def body_field_spaces(self) -> dict:
+        """Name -> function space of a 3D body's snapshot fields (``body.bp``; may be empty)."""
+
     def close(self) -> None:
         """Free the method's PETSc objects now, on every rank at once (the run driver's last
         call: a MUMPS factor's destruction is collective)."""
@@ -253,6 +269,17 @@ class FilmBlock:
     snapshot_name = "pressure"
     profile: tuple | None = None
     """``(axis label, log scale)`` of the centre-line profiles of ``sample`` (None: none)."""
+    line_samples = None
+    """``centre_line.csv``'s columns (the elastic block's method); None: no such file."""
+
+    def structure_numbers(self) -> dict:
+        return {}
+
+    def given_options(self) -> dict | None:
+        return self._options.given
+
+    def body_field_spaces(self) -> dict:
+        return {}
 
     def film_fields(self, flow_factor, cavitating: bool) -> FilmFields:
         """The film's ``FilmFields`` from the block's gap ``self.gap`` (m), pressure

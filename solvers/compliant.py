@@ -221,6 +221,7 @@ class CompliantFilm(FilmBlock):
                                              {"compliant_wall_separation_m": self.wall})
         self.closures = closures
         self.eta, self.p0, self.h0 = float(viscosity), float(nominal_pressure), float(thickness)
+        self.youngs_modulus = float(youngs_modulus)
         mesh = pad.mesh
         self.comm = mesh.comm
         self.e_eff, self.blocks = effective_modulus(pad, youngs_modulus, thickness)
@@ -628,6 +629,16 @@ class CompliantFilm(FilmBlock):
             "centre_line_png": "centre_line.png",
             "wall_separation_m": self.wall,
             "linear_solver": self.linear_solver}}
+
+    def structure_numbers(self) -> dict:
+        """The Winkler deflection ``p0 h0 / E`` (m) and each block's area (m^2), mean psi
+        (m^2), effective modulus (Pa) and deflection ``p0 h0 / E_eff`` (m)."""
+        p0, h0 = self.p0, self.h0
+        return {"winkler_deflection_m": p0 * h0 / self.youngs_modulus,
+                "blocks": [{"area_m2": b.area, "mean_psi_m2": b.mean_psi,
+                            "effective_modulus_pa": b.effective_modulus,
+                            "deflection_m": p0 * h0 / b.effective_modulus}
+                           for b in self.blocks]}
 
     # --- derived quantities at the last solution --------------------------------------------
     @property

@@ -431,6 +431,8 @@ class ReducedFilm:
 
     columns = ()
     snapshot_name = "pressure"
+    profile = None
+    line_samples = None
 
     def __init__(self, pad, closures, viscosity: float, nominal_pressure: float, degree: int,
                  scene_options: dict | None = None, command_line: list[str] = (),
@@ -535,3 +537,13 @@ class ReducedFilm:
 
     def close(self) -> None:
         self.table.close()
+
+    def structure_numbers(self) -> dict:
+        return {}
+
+    def given_options(self) -> dict | None:
+        """The resistance table's PETSc options."""
+        return self.table._options.given
+
+    def body_field_spaces(self) -> dict:
+        return {}

@@ -12,7 +12,8 @@ from compliant_cases import compliant_scene
 from treadsim.fem import MPI  # noqa: F401 - import order (treadsim.fem)
 from treadsim.geometry import build_pad
 from treadsim.problem import resolve
-from treadsim.run import _block_model, run_scene
+from treadsim.run import run_scene
+from treadsim.solvers.structures import film_model, film_setting
 from treadsim.scene import scene_from_dict
 
 ETA, U, W, WIDTH, P0 = 1.4, 1e-3, 0.025, 0.002, 0.16e6
@@ -84,7 +85,8 @@ def steady_pivoted_slider(pivot_fraction, lever, mesh_size, cavitation="none"):
     problem = resolve(sc)
     s = problem.scene
     pad = build_pad(s.geometry, s.numerics, MPI.COMM_WORLD)
-    film = _block_model(s, problem.closures, problem.effects, pad, [], 1.0)
+    film = film_model(film_setting(s, problem.closures, problem.effects, pad, []), problem.method,
+                      problem.block)
     for a0 in 10.0 ** np.arange(2.0, -9.0, -1.0):
         result = film.solve(1.5, a0, -a0 * state, u_scale=state[0], u_guess=state)
         assert result.converged, (a0, result)
@@ -99,11 +101,12 @@ def steady_row(sc, pad=None, t=1.5):
     problem = resolve(sc)
     s = problem.scene
     pad = pad or build_pad(s.geometry, s.numerics, MPI.COMM_WORLD)
-    film = _block_model(s, problem.closures, problem.effects, pad, [], 1.0)
+    film = film_model(film_setting(s, problem.closures, problem.effects, pad, []), problem.method,
+                      problem.block)
     u = s.load.initial_separation
     result = film.solve(t, 1e3, -1e3 * u, u_scale=u, u_guess=u)
     assert result.converged, result
-    return film.friction_row(t, 0.0), film
+    return film.friction_row(t, 0.0, 0.0), film
 
 
 def tilted_strip_scene(xi, mesh_size, **kw):

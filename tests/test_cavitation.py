@@ -20,7 +20,7 @@ from sliding_cases import (CROWN_GAP, CROWN_RADIUS, ETA, U, W, WIDTH,
 from treadsim.fem import MPI  # noqa: F401 - import order (treadsim.fem)
 from treadsim.geometry import build_pad
 from treadsim.problem import resolve
-from treadsim.run import _block_model
+from treadsim.solvers.structures import film_model, film_setting
 from treadsim.scene import scene_from_dict
 
 STEADY = 1e-8
@@ -35,11 +35,12 @@ def steady(sc, prepare=None):
     pad = build_pad(s.geometry, s.numerics, MPI.COMM_WORLD)
     if prepare is not None:
         prepare(pad)
-    film = _block_model(s, problem.closures, problem.effects, pad, [], 1.0)
+    film = film_model(film_setting(s, problem.closures, problem.effects, pad, []),
+                       problem.method, problem.block)
     u = s.load.initial_separation
     result = film.solve(1.5, STEADY, -STEADY * u, u_scale=u, u_guess=u)
     assert result.converged, result
-    return film.friction_row(1.5, 0.0), film, result.snes_iterations
+    return film.friction_row(1.5, 0.0, 0.0), film, result.snes_iterations
 
 
 def rupture(x, theta):

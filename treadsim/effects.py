@@ -62,7 +62,7 @@ from .physics.interface import interface_law
 from .physics.drainage import (equivalent_half_width, power_law_separation, smooth_separation,
                                stall_separation)
 from .physics.rheology import flow_law
-from .physics.shape import block_extents
+from .scene import SHAPED_GEOMETRIES, block_extents
 
 FILM_OVER_ROUGHNESS = 10.0
 """A film thicker than this many roughness scales feels no asperity (p_cont ~ e^-10)."""
@@ -290,14 +290,19 @@ def _winkler_limits(aspect: float, moment: float) -> str:
             "7-40 times the Winkler run's cost)")
 
 
-SLIDING_KINDS = ("rectangle", "blocks", "disc")
-"""Geometry kinds a sliding block may have (their x extent is ``geometry.shape``'s)."""
+SLIDING_KINDS = tuple(SHAPED_GEOMETRIES)
+"""Geometry kinds a sliding block may have (those whose blocks have an x extent)."""
+
+
+def _block_length(g) -> float:
+    """The x extent of one of the pad's blocks, m (a kind of ``SLIDING_KINDS``)."""
+    (x0, x1), *_ = block_extents(g)
+    return x1 - x0
 
 
 def _closed_x_edges(g) -> list[str]:
-    """The pad's x edges that do not drain (a disc drains its whole rim)."""
-    if g.kind == "disc":
-        return []
+    """The pad's x edges that do not drain (a disc drains its whole rim: its
+    ``drained_sides`` is the default, all four)."""
     return [side for side in ("x-", "x+") if side not in g.drained_sides]
 
 
@@ -350,7 +355,7 @@ def sliding_effect(scene, block: str, tilt: str = "held") -> dict:
                          + " | ".join(SLIDING_KINDS) + f" (not {g.kind!r})")
     if speed == 0:
         return _effect("none", "sliding.velocity = 0: the block only squeezes")
-    length = 2 * g.radius if g.kind == "disc" else g.length
+    length = _block_length(g)
     numbers = {"velocity_m_s": speed, "start_s": s.sliding.start, "block_length_m": length,
                "sliding_time_scale_s": length / speed}
     closed = _closed_x_edges(g)
@@ -391,7 +396,7 @@ def cavitation_effect(scene, sliding: str) -> dict:
     numbers = {"cavitation_pressure_pa": p_cav}
     if sliding == "couette":
         g = s.geometry
-        length = 2 * g.radius if g.kind == "disc" else g.length
+        length = _block_length(g)
         if s.load.mode == "gap":
             h = s.load.initial_separation
             rate = s.sliding.velocity / h

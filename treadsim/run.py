@@ -159,6 +159,7 @@ def solve_problem(problem, outdir: Path | None, comm, petsc_args: list[str],
     from .outputs import run_output
     from .solvers.integrate import StepFailure, Stats, integrate
     from .solvers.options import apply_global_options
+    from .solvers.structures import film_model, film_setting
 
     wall0 = time.perf_counter()
     scene, closures, effects = problem.scene, problem.closures, dict(problem.effects)
@@ -169,7 +170,8 @@ def solve_problem(problem, outdir: Path | None, comm, petsc_args: list[str],
         pad = build_pad(scene.geometry, scene.numerics, comm)
     apply_global_options(petsc_args)
     reduced = effects["method"]["choice"] == "reduced"
-    block = _block_model(scene, closures, effects, pad, petsc_args, modulus_scale)
+    block = film_model(film_setting(scene, closures, effects, pad, petsc_args, modulus_scale),
+                        effects["method"]["choice"], effects["block"]["choice"])
     with _closed_at_the_end(block):
         effects["block"] = _block_effect(scene, effects["block"], block)
         output = run_output.RunOutput(outdir, comm, block, scene.load.nominal_pressure,
@@ -261,71 +263,6 @@ def _mesh_facts(pad) -> dict:
                      "distribute_time_s": i.get("distribute_time_s")}}
 
 
-def _block_model(scene, closures, effects, pad, petsc_args, modulus_scale):
-    """The block model the effects chose (or the reduced method of a rigid block)."""
-    from .physics.film import flux_terms
-    from .physics.rheology import flow_law
-
-    s, fluxes, law = scene, flux_terms(scene, effects), flow_law(scene.fluid)
-    options = (s.numerics.petsc_options, petsc_args)
-    sliding = None if effects["sliding"]["choice"] == "none" else (
-        s.sliding.velocity, s.sliding.start, s.friction.contact_coefficient)
-    if effects["block"]["choice"] == "elastic":
-        from .geometry.extrude import pad_body
-        from .solvers.elastic_film import ELASTIC_LAYERS, ElasticFilm
-
-        body = pad_body(s.geometry, s.numerics, s.rubber.thickness, ELASTIC_LAYERS, pad.mesh.comm)
-        return ElasticFilm(pad, body, closures, s.fluid.viscosity, s.load.nominal_pressure,
-                           s.rubber.youngs_modulus, s.rubber.poisson_ratio, s.rubber.thickness,
-                           *options, fluxes=fluxes, geometry=s.geometry, law=law,
-                           coupling_tolerance=s.numerics.coupling_tolerance, sliding=sliding, free_tilt=_free_tilt(effects),
-                           held_separation=s.load.initial_separation if s.load.mode == "gap"
-                           else None, cavitation_pressure=_cavitation_pressure(s, effects))
-    if effects["block"]["choice"] == "compliant":
-        from .solvers.compliant import CompliantFilm
-
-        return CompliantFilm(pad, closures, s.fluid.viscosity, s.load.nominal_pressure,
-                             s.rubber.youngs_modulus, s.rubber.thickness, *options,
-                             modulus_scale=modulus_scale, fluxes=fluxes, geometry=s.geometry,
-                             sliding=sliding, law=law, free_tilt=_free_tilt(effects),
-                             held_separation=s.load.initial_separation if s.load.mode == "gap"
-                             else None, cavitation_pressure=_cavitation_pressure(s, effects),
-                             linear_solver=s.numerics.linear_solver)
-    if effects["method"]["choice"] == "reduced":
-        from .solvers.homogenize import homogenized_level
-        from .solvers.reduced import ReducedFilm
-
-        return ReducedFilm(pad, closures, s.fluid.viscosity, s.load.nominal_pressure,
-                           s.numerics.element_degree, *options, homogenized_level(s.geometry),
-                           sliding=sliding, linear_solver=s.numerics.linear_solver,
-                           table_tolerance=s.numerics.table_tolerance)
-    from .solvers.rigid import RigidFilm
-
-    return RigidFilm(pad, closures, s.fluid.viscosity, s.load.nominal_pressure,
-                     s.numerics.element_degree, *options, fluxes=fluxes, geometry=s.geometry,
-                     held_separation=s.load.initial_separation if s.load.mode == "gap"
-                     else None, sliding=sliding,
-                     cavitation_pressure=_cavitation_pressure(s, effects),
-                     free_tilt=_free_tilt(effects), law=law,
-                     linear_solver=s.numerics.linear_solver)
-
-
-def _cavitation_pressure(scene, effects) -> float | None:
-    """p_cav (Pa) of mass-conserving cavitation, else None (a full film)."""
-    if effects["cavitation"]["choice"] != "mass-conserving":
-        return None
-    return scene.fluid.cavitation_pressure
-
-
-def _free_tilt(effects) -> tuple[float, float, float] | None:
-    """(pivot x m, plate length m, lever arm m) of a free tilt, else None."""
-    tilt = effects["tilt"]
-    if tilt["choice"] != "free":
-        return None
-    n = tilt["numbers"]
-    return n["pivot_x_m"], n["plate_length_m"], n["lever_arm_m"]
-
-
 def _step_control(scene, effects):
     """Step rules: the scene's tolerance; under sliding the start is hit and the steps after
     it are capped at ``L / (U STEPS_PER_SLIDING_LENGTH)``."""
@@ -361,16 +298,10 @@ BREAK_LOOSE_FRACTION = 1e4
 def _block_effect(scene, block_effect: dict, block) -> dict:
     """The block's entry of summary.json's effects; a compliant layer adds its Winkler
     deflection (m) and each block's area (m^2), mean psi (m^2), modulus (Pa), deflection."""
-    if not hasattr(block, "blocks"):
+    numbers = block.structure_numbers()
+    if not numbers:
         return block_effect
-    s = scene
-    numbers = {"winkler_deflection_m": s.load.nominal_pressure * s.rubber.thickness
-               / s.rubber.youngs_modulus,
-               "initial_separation_m": s.load.initial_separation,
-               "blocks": [{"area_m2": b.area, "mean_psi_m2": b.mean_psi,
-                           "effective_modulus_pa": b.effective_modulus,
-                           "deflection_m": s.load.nominal_pressure * s.rubber.thickness
-                           / b.effective_modulus} for b in block.blocks]}
+    numbers["initial_separation_m"] = scene.load.initial_separation
     return {**block_effect,
             "numbers": {**block_effect.get("numbers", {}), **numbers}}
 
@@ -388,6 +319,4 @@ sys.modules[__name__].__class__ = _CallableModule
 
 def _given_options(block) -> dict | None:
     """The PETSc options the block's solver was given (the reduced method's: its table's)."""
-    owner = getattr(block, "table", block)
-    options = getattr(owner, "_options", None)
-    return None if options is None else options.given
+    return block.given_options()

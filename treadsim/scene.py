@@ -85,9 +85,25 @@ class Level:
 
 
 SHAPE_KINDS = ("flat", "tilt", "tilt-flat", "step", "crown")
-SHAPED_GEOMETRIES = ("rectangle", "blocks", "disc")
-"""Geometry kinds whose blocks can carry a shaped lower surface (a block's x extent is
-``length``, or the diameter of a disc)."""
+SHAPED_GEOMETRIES = {
+    "rectangle": lambda g: [(0.0, g.length)],
+    "blocks": lambda g: [(i * (g.length + (g.gap or 0.0)), i * (g.length + (g.gap or 0.0))
+                          + g.length) for i in range(g.count)],
+    "disc": lambda g: [(-g.radius, g.radius)],
+}
+"""Geometry kinds whose blocks can carry a shaped lower surface and slide, with the x
+intervals ``(x0, x1)`` (m) of their blocks in the mesh's coordinates (rectangle and blocks
+start at x = 0, a disc is centred at the origin): part of the schema, as ``GEOMETRY_FIELDS``
+(the layouts of geometry/kinds.py build the same blocks)."""
+
+
+def block_extents(geometry) -> list[tuple[float, float]]:
+    """The x intervals ``(x0, x1)`` of the pad's blocks (m), for a kind of
+    ``SHAPED_GEOMETRIES`` (ValueError for another)."""
+    extents = SHAPED_GEOMETRIES.get(geometry.kind)
+    if extents is None:
+        raise ValueError(f"geometry.kind = {geometry.kind!r} has no shaped blocks")
+    return extents(geometry)
 
 
 @dataclass
@@ -404,8 +420,8 @@ class Scene:
         return d
 
 
-_SECTIONS = {c.__name__: c for c in (Level, Shape, Geometry, Rubber, Surface, Fluid, Interface, Load,
-                                      Block, Sliding, Friction, Time, Effects, Numerics)}
+_SECTIONS = {c.__name__: c for c in (Level, Shape, Geometry, Rubber, Surface, Fluid, Interface,
+                                      Load, Block, Sliding, Friction, Time, Effects, Numerics)}
 
 
 def _range_text(m) -> str:
@@ -642,7 +658,8 @@ def _check_shape_fits(g: Geometry, prefix: str):
     if g.kind not in SHAPED_GEOMETRIES:
         raise SceneError(f"{where}.kind", shape.kind, "needs geometry.kind = "
                          + " | ".join(SHAPED_GEOMETRIES) + f" (not {g.kind!r})")
-    block_length = 2 * g.radius if g.kind == "disc" else g.length
+    (x0, x1), *_ = block_extents(g)
+    block_length = x1 - x0
     for name in ("flat_length", "step_length"):
         value = getattr(shape, name)
         if value is not None and value >= block_length:

@@ -75,17 +75,17 @@ class RunOutput:
                                      self.columns)
         self.snapshots = Snapshots(outdir, block.snapshot_name, block.field_spaces()) \
             if outdir else None
-        body = getattr(block, "body_field_spaces", None)
-        self.body_snapshots = Snapshots(outdir, BODY_SNAPSHOT, body()) \
+        body = block.body_field_spaces()
+        self.body_snapshots = Snapshots(outdir, BODY_SNAPSHOT, body) \
             if outdir and body else None
         t0, t_end = time_span
-        self.profile_block = block if getattr(block, "profile", None) and outdir else None
+        self.profile_block = block if block.profile and outdir else None
         if self.profile_block:
             self.line = block.centre_line()
             self.profile_times = sorted(set(np.geomspace(t0, t_end, PROFILE_TIMES).tolist())
                                         | {t for t in outputs if t0 < t <= t_end})
             self.profiles: list = []
-            self.line_samples = getattr(block, "line_samples", None)
+            self.line_samples = block.line_samples
             self.line_columns: list = []
         self.bar = Progress(comm, t0, t_end) if progress and comm.rank == 0 else None
         self.kept = 0

@@ -19,24 +19,11 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..scene import block_extents
 
 EDGE_TOLERANCE = 1e-9
 """A point within this fraction of a block's length outside it belongs to the block (mesh
 coordinates carry round-off)."""
-
-
-def block_extents(geometry) -> list[tuple[float, float]]:
-    """The x intervals ``(x0, x1)`` of the pad's blocks (m), in the mesh's coordinates
-    (rectangle and blocks start at x = 0, a disc is centred at the origin)."""
-    g = geometry
-    if g.kind == "rectangle":
-        return [(0.0, g.length)]
-    if g.kind == "blocks":
-        pitch = g.length + (g.gap or 0.0)
-        return [(i * pitch, i * pitch + g.length) for i in range(g.count)]
-    if g.kind == "disc":
-        return [(-g.radius, g.radius)]
-    raise ValueError(f"geometry.kind = {g.kind!r} has no shaped blocks")
 
 
 def _profile(shape, s, length: float, where, less):

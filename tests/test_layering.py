@@ -25,6 +25,19 @@ LOWER = {"treadsim.physics": TOP + ("treadsim.geometry", "treadsim.solvers"),
          "treadsim.solvers": TOP}
 """Each lower layer, and the layers above it (besides the app) that it must not import."""
 
+LAYERS = (
+    ("base", ("treadsim", "treadsim.scene", "treadsim.units", "treadsim.errors", "treadsim.fem",
+              "treadsim.interrupt")),
+    ("physics", ("treadsim.physics",)),
+    ("geometry", ("treadsim.geometry",)),
+    ("solvers", ("treadsim.solvers",)),
+    ("decisions", TOP),
+    ("outputs", ("treadsim.outputs",)),
+    ("app", ("treadsim.__main__", "treadsim.checkpoint") + tuple(a for a in APP
+                                                                if a != "treadsim.outputs")),
+)
+"""docs/design.md s. 5, lowest first: a module imports its own layer and the ones below."""
+
 ALLOWED_CYCLE_EDGES: dict = {}
 """(importer, imported) -> why a lazy import that closes a cycle must stay. Empty: none may."""
 
@@ -146,3 +159,36 @@ def test_no_test_file_imports_another_test_file():
     files = sorted((ROOT / "tests").glob("*.py")) + sorted((ROOT / "benchmarks").glob("*.py"))
     offenders = [p.name for p in files if pattern.search(p.read_text())]
     assert offenders == []
+
+
+PACKAGES = ("treadsim.physics", "treadsim.geometry", "treadsim.solvers", "treadsim.outputs")
+"""The layers that are packages: they hold every module inside them; others name modules."""
+
+
+def _layer(name: str) -> int | None:
+    """The index in ``LAYERS`` of the layer that holds ``name`` (None: unplaced)."""
+    for i, (_, members) in enumerate(LAYERS):
+        if any(name == m or (m in PACKAGES and _within(name, m)) for m in members):
+            return i
+    return None
+
+
+def test_every_module_has_a_layer_and_imports_only_its_own_or_lower_ones():
+    """Every module is placed (a new module must be named in ``LAYERS``, except inside a
+    layer's package), and no module imports a higher layer: the base nothing above it,
+    the decisions (effects, problem) no output or command, the outputs no command."""
+    graph = _graph()
+    unplaced = [name for name in sorted(graph) if _layer(name) is None]
+    assert unplaced == []
+    upward = [f"{name} ({LAYERS[_layer(name)][0]}) -> {t} ({LAYERS[_layer(t)][0]})"
+              for name, imported in sorted(graph.items()) for t in sorted(imported)
+              if _layer(t) > _layer(name)]
+    assert upward == []
+
+
+def test_the_layer_check_sees_an_upward_import():
+    graph = _graph()
+    assert _layer("treadsim.problem") > _layer("treadsim.solvers.rigid")
+    assert _layer("treadsim.outputs.run_output") < _layer("treadsim.run")
+    assert "treadsim.physics.closures" in graph["treadsim.outputs.run_output"]
+    assert _layer("treadsim.treadsim_new_module") is None  # a new top-level module: unplaced

@@ -137,3 +137,17 @@ def test_plan_shows_a_free_tilt_with_its_pivot(tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert "pivot at x = 0.0125 m" in r.stdout
+
+
+def test_a_sliding_distance_sets_the_end_of_the_run():
+    s = scene_from_dict(_raw(sliding={"velocity": "1 mm/s", "start": "60 s",
+                                      "distance": "55 mm"}))
+    assert s.time.end == pytest.approx(60.0 + 55.0)
+    with pytest.raises(SceneError, match="sliding.distance.*give one of"):
+        scene_from_dict(_raw(sliding={"velocity": "1 mm/s", "distance": "55 mm"},
+                             time={"end": "100 s"}))
+    with pytest.raises(SceneError, match="sliding.distance.*velocity > 0"):
+        scene_from_dict(_raw(sliding={"distance": "55 mm"}))
+    with pytest.raises(SceneError, match=r"time.outputs\[1\]"):  # checked against the new end
+        scene_from_dict(_raw(sliding={"velocity": "1 mm/s", "distance": "5 mm"},
+                             time={"outputs": ["10 s"]}))

@@ -332,6 +332,9 @@ class Sliding:
     start: float = _f("time", 0.0, lo=0, lo_open=False,
                       doc="waiting time before sliding begins, s; the block only squeezes "
                           "before it, and the steps hit it exactly")
+    distance: float | None = _f("length", None, lo=0,
+                                doc="the slide after start, m: time.end = start + distance / "
+                                    "velocity (then leave time.end out)")
 
 
 @dataclass
@@ -758,11 +761,26 @@ def scene_from_dict(raw: dict, base: Path | None = None, source: str | None = No
     if "geometry" not in raw:
         raise SceneError("geometry", None, "is required: a [geometry] table")
     scene = _load(Scene, raw, "", base)
+    if scene.sliding.distance is not None:
+        _end_from_distance(scene, raw)
     if scene.sliding.velocity > 0 and scene.sliding.start >= scene.time.end:
         raise SceneError("sliding.start", scene.sliding.start,
                          f"must be < time.end ({scene.time.end:g} s) when sliding.velocity > 0")
     scene.source = source
     return scene
+
+
+def _end_from_distance(scene: Scene, raw: dict) -> None:
+    """``time.end = sliding.start + sliding.distance / sliding.velocity`` (s), checked as a
+    given ``time.end`` is."""
+    sliding = scene.sliding
+    if sliding.velocity == 0:
+        raise SceneError("sliding.distance", sliding.distance, "needs sliding.velocity > 0")
+    if isinstance(raw.get("time"), dict) and "end" in raw["time"]:
+        raise SceneError("sliding.distance", sliding.distance, "sets time.end = start + "
+                         "distance / velocity: give one of sliding.distance and time.end")
+    scene.time.end = sliding.start + sliding.distance / sliding.velocity
+    _check_time(scene.time, "time")
 
 
 def load_scene(path: str | Path, overrides: list[str] | tuple = ()) -> Scene:
@@ -783,7 +801,8 @@ def reference_markdown() -> str:
              "`\"1e4 1/m\"`) are accepted; nothing in them is evaluated. `time.outputs` lie within",
              "`[time.start, time.end]`. Every study case is checked before the first one runs.", ""]
     tables = [("geometry", Geometry), ("geometry.levels", Level), ("geometry.shape", Shape),
-              ("rubber", Rubber), ("surface", Surface), ("fluid", Fluid), ("load", Load),
+              ("rubber", Rubber), ("surface", Surface), ("fluid", Fluid),
+              ("interface", Interface), ("load", Load),
               ("block", Block), ("sliding", Sliding), ("friction", Friction), ("time", Time),
               ("effects", Effects), ("numerics", Numerics)]
     for name, cls in tables:

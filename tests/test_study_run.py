@@ -234,3 +234,29 @@ def test_a_metric_added_later_is_filled_on_resume_without_solving(tmp_path):
     # eq. (10) for the strip at t = 10 s, eta = 1 Pa s
     u = (1 / 50e-6**2 + 2 * 10.0 * 1e5 / (1.0 * 0.01**2)) ** -0.5
     assert float(_rows(out)[0]["separation_at_10s_m"]) == pytest.approx(u, rel=2e-3)
+
+
+def test_a_study_from_python_with_an_override_of_its_base_matches_eq10(tmp_path):
+    """``treadsim.study(treadsim.load_study(path, ["load.nominal_pressure=2e5"]), out)``: the
+    rows of results.csv as dicts, at the overridden load (eq. (10) at p0 = 0.2 MPa)."""
+    import treadsim
+
+    spec = treadsim.load_study(_study(tmp_path, "[1.0]"), ["load.nominal_pressure=2e5"])
+    rows = treadsim.study(spec, tmp_path / "out")
+    assert [r["status"] for r in rows] == ["done"]
+    u = (1 / 50e-6**2 + 2 * 1.0 * 2e5 / (1.0 * 0.01**2)) ** -0.5
+    assert rows[0]["separation_at_1s_m"] == pytest.approx(u, rel=2e-3)
+    assert rows[0]["fluid.viscosity [Pa s]"] == 1.0
+
+
+def test_study_set_overrides_the_base_from_the_command_line(tmp_path):
+    out = tmp_path / "out"
+    r = run_cli("study", _study(tmp_path, "[1.0]"), "--set", "load.nominal_pressure=2e5",
+                "-o", out)
+    assert r.returncode == 0, r.stderr
+    u = (1 / 50e-6**2 + 2 * 1.0 * 2e5 / (1.0 * 0.01**2)) ** -0.5
+    assert float(_rows(out)[0]["separation_at_1s_m"]) == pytest.approx(u, rel=2e-3)
+    bad = run_cli("study", _study(tmp_path, "[1.0]"), "--set", "load.nominal_pressure=-1",
+                  "-o", tmp_path / "bad")
+    assert bad.returncode == 2 and "load.nominal_pressure" in bad.stderr
+    assert len(bad.stderr.strip().splitlines()) == 1

@@ -5,8 +5,9 @@ kinds registry), ``treadsim.solvers`` (dolfinx/PETSc), ``treadsim.outputs`` (rec
 Modules here: ``scene`` (scene files), ``units``, ``errors``, ``effects`` (the rules),
 ``problem`` (the resolve step) and the commands. The layers: docs/design.md s. 5.
 From Python: ``treadsim.run(treadsim.load_scene("scene.toml"), outdir=None)`` returns a
-``RunResult`` (the time series as numpy arrays and the summary); dolfinx is imported only
-when ``run`` is first used.
+``RunResult`` (the time series as numpy arrays and the summary);
+``treadsim.study(treadsim.load_study("study.toml", ["KEY=VALUE"]), "DIR")`` runs a study and
+returns its results.csv rows as dicts. dolfinx is imported only when a solve first needs it.
 """
 
 __version__ = "0.1.0"
@@ -17,8 +18,12 @@ def __getattr__(name: str):
         from .scene import load_scene
 
         return load_scene
-    if name == "run":
+    if name == "load_study":
+        from .study import load_study
+
+        return load_study
+    if name in ("run", "study"):
         import importlib
 
-        return importlib.import_module(".run", __name__)
+        return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'treadsim' has no attribute {name!r}")

@@ -87,6 +87,9 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("study", help="study file (TOML)")
     st.add_argument("-o", "--output", default="results/study",
                     help="output folder (default: results/study)")
+    st.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a field of the study's base scene, e.g. "
+                         "numerics.mesh_size=2 (the sweep's keys still apply over it)")
     st.add_argument("--resume", action="store_true",
                     help="finish a stopped study: skip finished cases, redo unfinished ones")
     st.add_argument("--list", action="store_true",
@@ -210,7 +213,7 @@ def _study(args, petsc_args: list[str]) -> None:
     if args.merge and (args.case or args.shard or args.resume or args.list):
         raise SceneError("--merge", True, "assembles every finished case: give it without "
                          "--case, --shard, --resume and --list")
-    study = load_study(args.study)
+    study = load_study(args.study, args.set)
     selection = select_cases(study, args.case, args.shard)
     if args.list:
         if _rank() == 0:

@@ -37,14 +37,17 @@ import math
 import os
 import shutil
 import socket
+import sys
 import time
+import types
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from . import interrupt
 from .errors import SceneError, UserError
 from .outputs.records import read_timeseries
-from .scene import _SECTIONS, _public_fields, Scene, read_toml, scene_from_dict, set_by_path
+from .scene import (_SECTIONS, _public_fields, Scene, parse_override, read_toml,
+                    scene_from_dict, set_by_path)
 from .units import DIMENSIONS, to_si
 
 STUDY_KEYS = {"base", "sweep", "combine", "ranks_per_case", "metrics", "title", "marks"}
@@ -269,8 +272,10 @@ def case_id(scene: Scene) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
-def load_study(path: str | Path) -> Study:
-    """Read and check a study file and expand its cases (nothing runs, nothing is written)."""
+def load_study(path: str | Path, overrides: list[str] | tuple = ()) -> Study:
+    """Read and check a study file and expand its cases (nothing runs, nothing is written);
+    ``overrides`` (``KEY=VALUE`` strings, as ``treadsim run --set``) change the base scene
+    before the sweep applies."""
     path = Path(path)
     raw = read_toml(path, "study")
     for k in raw:
@@ -289,6 +294,9 @@ def load_study(path: str | Path) -> Study:
     else:
         raise SceneError("base", base_spec, "must be a scene file name or an inline [base] table "
                          "(with from = a scene file name to start from)")
+    base = json.loads(json.dumps(base))
+    for text in overrides:
+        set_by_path(base, *parse_override(text))
     scene_from_dict(json.loads(json.dumps(base)), base_dir)  # the base itself must be valid
     axes = raw.get("sweep", [])
     if not isinstance(axes, list) or not axes:
@@ -799,3 +807,26 @@ def merge_study(study: Study, outdir: Path) -> list[tuple[Case, str]]:
     log.info(f"study results: {outdir / 'results.csv'} ({len(study.cases) - len(missing)} of "
              f"{len(study.cases)} cases)  report: {outdir / 'report.md'}")
     return missing
+
+
+def study(spec: Study, outdir: str | Path, resume: bool = False, petsc_args=()) -> list[dict]:
+    """Run ``spec`` (``treadsim.load_study``) into ``outdir`` from Python, as ``treadsim study``
+    does (over MPI.COMM_WORLD; ``resume`` finishes a stopped one), and return results.csv's
+    rows: one dict per finished case, column -> value (numbers as floats, text as text, an
+    empty cell as None)."""
+    outdir = Path(outdir)
+    run_study(spec, outdir, resume, list(petsc_args))
+    with open(outdir / "results.csv", newline="") as fh:
+        return [{k: (None if v == "" else _number_or_text(v)) for k, v in row.items()}
+                for row in csv.DictReader(fh)]
+
+
+class _CallableModule(types.ModuleType):
+    """This module, callable as ``treadsim.study(spec, outdir)`` (``study`` above), as
+    ``treadsim.run`` is."""
+
+    def __call__(self, spec, outdir, **kwargs) -> list[dict]:
+        return study(spec, outdir, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule

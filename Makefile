@@ -16,8 +16,10 @@ $(STAMP): pyproject.toml constraints.txt tools/bootstrap
 demo: $(STAMP)
 	$(PY) -m treadsim run studies/scenes/block1.toml -o $(DEMO)/block1
 	$(PY) -m treadsim study studies/hierarchy.toml -o $(DEMO)/hierarchy --resume
+	$(PY) -m treadsim study studies/demo_sliding.toml -o $(DEMO)/sliding --resume
 	@echo "demo: Block1 on glass in glycerol: $(DEMO)/block1/ (timeseries.csv, summary.json, PNG plots)"
 	@echo "demo: channel hierarchy sweep: table $(DEMO)/hierarchy/report.md, plot $(DEMO)/hierarchy/histories.png"
+	@echo "demo: friction against sliding distance, Block1 and Block4 in glycerol after 10 s: plot $(DEMO)/sliding/friction.png, table $(DEMO)/sliding/report.md"
 
 test: $(STAMP)
 	$(PY) -m pytest -q

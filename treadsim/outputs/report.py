@@ -84,7 +84,7 @@ def study_report(study, outdir: Path) -> None:
         series = outdir / "cases" / r["case_id"] / "timeseries.csv"
         case = by_id.get(r["case_id"])
         if r["status"] == "done" and series.is_file() and case is not None:
-            label = ", ".join(f"{k.split('.')[-1]}={_fmt(v)}" for k, v in case.values.items())
+            label = case_label(study, case)
             histories[label] = read_timeseries(series, case.scene.load.nominal_pressure)
     if histories:
         plot_histories(histories, outdir / "histories.png", study.title, study.marks)
@@ -109,7 +109,7 @@ def study_report(study, outdir: Path) -> None:
                 c = by_id.get(r["case_id"])
                 if c is None or r["status"] != "done" or r.get(m.column) in ("", None):
                     continue
-                g = ", ".join(f"{k.split('.')[-1]}={_fmt(c.values[k])}" for k in others)
+                g = case_label(study, c, others)
                 groups.setdefault(g, []).append((place(c.values[key]), float(r[m.column])))
             for g, p in groups.items():
                 p.sort()
@@ -165,6 +165,34 @@ def _metric_label(metric) -> str:
     if suffix in METRIC_UNITS and suffix:
         return f"{name} ({METRIC_UNITS[suffix]})"
     return f"{metric.column} (1)"
+
+
+PREFIXED = {"m": ((1e-6, "um"), (1e-3, "mm"), (1.0, "m")),
+            "Pa": ((1.0, "Pa"), (1e3, "kPa"), (1e6, "MPa")),
+            "s": ((1e-3, "ms"), (1.0, "s"))}
+"""SI units shown with a prefix in legends: (scale, name), the largest scale not above the
+value is taken."""
+
+
+def _shown(v, unit: str) -> str:
+    """A swept value for a legend, with its unit and a readable prefix (``6.25 mm``, not
+    ``0.00625``); a label or a count as it is."""
+    if not isinstance(v, (int, float)) or isinstance(v, bool) or not unit:
+        return _fmt(v)
+    scale, name = 1.0, unit
+    for factor, prefixed in PREFIXED.get(unit, ()):
+        if abs(v) >= factor * (1 - 1e-12):
+            scale, name = factor, prefixed
+    return f"{_fmt(float(v) / scale)} {name}"
+
+
+def case_label(study, case, keys=None) -> str:
+    """``name = value unit, ...`` of a case's swept values (``keys``: those of the study)."""
+    def unit(k):
+        return "" if k in study.labelled_keys else study.units.get(k, "")
+
+    return ", ".join(f"{k.split('.')[-1]} = {_shown(case.values[k], unit(k))}"
+                     for k in (study.keys if keys is None else keys))
 
 
 def _fmt(v) -> str:

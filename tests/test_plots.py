@@ -100,3 +100,28 @@ def test_item15_plots_leave_pyplot_alone():
         assert r.returncode == 0, r.stderr
         with open(f"{tmp}/c.png", "rb") as fh:
             assert fh.read(8) == b"\x89PNG\r\n\x1a\n"
+
+
+def test_a_film_without_contact_draws_no_contact_plot_and_friction_marks_its_values():
+    """Issue 23, items 17-18: no empty contact.png for a smooth pair; friction.png marks the
+    break-loose value, the value at the end, the distance to it and the wait, and the time
+    plots mark the start of sliding."""
+    rows = [r | {"contact_area_ratio": None, "contact_load_share": 0.0} for r in _rows()]
+    assert set(run_figures(rows, False)) == {"separation.png"}
+    t = [r["time_s"] for r in _rows()]
+    start = 10.0
+    slid = [r | {"sliding_distance_m": max(0.0, 1e-3 * (tt - start)),
+                 "friction_coefficient": 0.5 - 0.3 * np.exp(-max(0.0, tt - start) / 5)}
+            for r, tt in zip(_rows(), t)]
+    sliding = {"start_s": start, "steady": {"friction_coefficient": 0.5},
+               "distance_to_steady_friction_m": 0.0088, "steady_reached": True}
+    figs = run_figures(slid, True, None, sliding)
+    ax = _drawn(figs["friction.png"]).axes[0]
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    first = next(r["friction_coefficient"] for r in slid if r["sliding_distance_m"] > 0)
+    assert f"break-loose {first:.3g}" in labels
+    assert "at the end 0.5" in labels and any("8.8 mm" in lb for lb in labels)
+    assert "10 s wait" in ax.get_title()
+    ax = _drawn(figs["separation.png"]).axes[0]
+    assert any(ln.get_xdata()[0] == start for ln in ax.get_lines()
+               if np.ptp(ln.get_xdata()) == 0)

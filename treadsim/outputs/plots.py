@@ -56,50 +56,90 @@ def contact_measure(row: dict, has_area: bool) -> float:
     return row["contact_area_ratio"] if has_area else row["contact_load_share"]
 
 
-def run_figures(rows: list[dict], has_area: bool, equilibrium: dict | None = None) -> dict:
+def run_figures(rows: list[dict], has_area: bool, equilibrium: dict | None = None,
+                sliding: dict | None = None) -> dict:
     """``{"separation.png": Figure, "contact.png": Figure}`` of a run on log time, with the
-    equilibrium (``run_output.equilibrium``: separation and contact) as a dashed line, and
-    ``friction.png`` for a sliding block; empty with fewer than two rows."""
+    equilibrium (``run_output.equilibrium``: separation and contact) as a dashed line and the
+    start of sliding as a dotted one, and ``friction.png`` for a sliding block (``sliding``:
+    summary.json's section, for its break-loose and end values, the distance to steady
+    friction and the wait); no ``contact.png`` where nothing but the fluid carries load;
+    empty with fewer than two rows."""
     if len(rows) < 2:
         return {}
     t = [r["time_s"] for r in rows]
+    start = sliding.get("start_s") if sliding else None
     fig_u, ax = figure((5.5, 3.8))
     ax.loglog(t, [r["separation_m"] for r in rows], label="u(t)")
     if equilibrium:
         ax.axhline(equilibrium["separation_m"], color="0.4", ls="--",
                    label=f"equilibrium u = {equilibrium['separation_m']:.3g} m")
+    _mark_start(ax, start)
     ax.set(xlabel="time t (s)", ylabel="mean separation u (m)")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, loc="lower left")
+    figs = {"separation.png": fig_u}
+    contact = [contact_measure(r, has_area) for r in rows]
+    if any(c for c in contact):
+        figs["contact.png"] = _contact_figure(t, contact, has_area, equilibrium, start)
+    moving = [r for r in rows if r.get("sliding_distance_m") and
+              r.get("friction_coefficient") is not None]
+    if len(moving) >= 2:  # a sliding block: friction against the distance slid
+        figs["friction.png"] = _friction_figure(moving, sliding or {})
+    return figs
+
+
+def _mark_start(ax, start) -> None:
+    """A dotted vertical line at ``sliding.start`` (s), when the run slides after a wait."""
+    if start:
+        ax.axvline(start, color="0.5", ls=":", label=f"sliding starts, t = {start:g} s")
+
+
+def _contact_figure(t, contact, has_area: bool, equilibrium, start):
     fig_c, ax = figure((5.5, 3.8))
-    ax.semilogx(t, [contact_measure(r, has_area) for r in rows], label="contact(t)")
+    ax.semilogx(t, contact, label="contact(t)")
     if equilibrium:
         level = equilibrium["contact_area_ratio"] if has_area else \
             equilibrium["contact_load_share"]
         if level is not None:
             ax.axhline(level, color="0.4", ls="--", label=f"equilibrium {level:.3g}")
+    _mark_start(ax, start)
     ax.set(xlabel="time t (s)",
            ylabel="contact area A/A0 (1)" if has_area else "contact load share (1)")
     ax.set_ylim(bottom=0)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7, loc="upper left")
-    figs = {"separation.png": fig_u, "contact.png": fig_c}
-    sliding = [r for r in rows if r.get("sliding_distance_m") and
-               r.get("friction_coefficient") is not None]
-    if len(sliding) >= 2:  # a sliding block: friction against the distance slid
-        fig, ax = figure((5.5, 3.8))
-        ax.plot([r["sliding_distance_m"] * 1e3 for r in sliding],
-                [r["friction_coefficient"] for r in sliding])
-        ax.set(xlabel="sliding distance (mm)", ylabel="friction coefficient F_x / F_N (1)")
-        ax.grid(True, alpha=0.3)
-        figs["friction.png"] = fig
-    return figs
+    return fig_c
+
+
+def _friction_figure(moving: list[dict], sliding: dict):
+    """Friction against the distance slid, with its break-loose value (the first sliding
+    row), its value at the end and, where reached, the distance to steady friction."""
+    fig, ax = figure((5.5, 3.8))
+    d = [r["sliding_distance_m"] * 1e3 for r in moving]
+    mu = [r["friction_coefficient"] for r in moving]
+    ax.plot(d, mu, label="friction")
+    ax.plot(d[0], mu[0], "o", color="C1", label=f"break-loose {mu[0]:.3g}")
+    end = (sliding.get("steady") or {}).get("friction_coefficient")
+    if end is not None:
+        ax.axhline(end, color="0.4", ls="--", label=f"at the end {end:.3g}")
+    reach = sliding.get("distance_to_steady_friction_m")
+    if reach is not None and sliding.get("steady_reached", True):
+        ax.axvline(reach * 1e3, color="C2", ls=":",
+                   label=f"within 5 % of it after {reach * 1e3:.3g} mm")
+    wait = sliding.get("start_s")
+    ax.set(xlabel="sliding distance (mm)", ylabel="friction coefficient F_x / F_N (1)",
+           ylim=(0, None))
+    if wait is not None:
+        ax.set_title(f"after a {wait:g} s wait", fontsize=9)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, loc="lower right")
+    return fig
 
 
 def run_plots(outdir: Path, rows: list[dict], has_area: bool,
-              equilibrium: dict | None = None) -> None:
-    """separation.png and contact.png in ``outdir`` (nothing before a first step)."""
-    for name, fig in run_figures(rows, has_area, equilibrium).items():
+              equilibrium: dict | None = None, sliding: dict | None = None) -> None:
+    """The figures of ``run_figures`` in ``outdir`` (nothing before a first step)."""
+    for name, fig in run_figures(rows, has_area, equilibrium, sliding).items():
         save(fig, Path(outdir) / name)
 
 

@@ -184,7 +184,8 @@ class RunOutput:
         if self.outdir is None or self.comm.rank != 0:
             return
         (self.outdir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-        run_plots(self.outdir, self.rows, has_area, summary.get("equilibrium"))
+        run_plots(self.outdir, self.rows, has_area, summary.get("equilibrium"),
+                  summary.get("sliding"))
         if self.profile_block:
             profile_plot(self.outdir / "centre_line.png", self.line[:, 0], self.profiles,
                          *self.profile_block.profile)

@@ -23,7 +23,7 @@ import numpy as np
 from scipy.integrate import IntegrationWarning, quad
 from scipy.optimize import brentq
 
-from treadsim.physics.rheology import FlowLaw, sliding_slot
+from treadsim.physics.rheology import FlowLaw, HerschelBulkley, PowerLaw, sliding_slot
 
 H = 10e-6
 
@@ -59,7 +59,7 @@ def coupled_pressure_flux(law: FlowLaw, gradient: float, speed: float) -> float:
 def main():
     warnings.simplefilter("ignore", IntegrationWarning)  # round-off near the plug's edges
     mu, tau_y = 1.0, 100.0
-    bingham = FlowLaw("herschel-bulkley", mu, 1.0, tau_y)
+    bingham = HerschelBulkley(mu, 1.0, tau_y)
     print("Bingham (mu_p = 1 Pa s, tau_y = 100 Pa, h = 10 um): the pressure flux against "
           "dp/dx over the Newtonian one at mu_p, G h^3 / (12 mu_p)\n")
     print("| G h / (2 tau_y) | mu_p U / h over tau_y | exact | coupled | decoupled |")
@@ -74,7 +74,7 @@ def main():
             decoupled = bingham.slot_flux(H, gradient) / newtonian
             print(f"| {wall:g} | {couette:g} | {exact:.4f} | {coupled:.4f} | {decoupled:.4f} |")
     n, K = 0.4, 10.0
-    power = FlowLaw("power-law", K, n)
+    power = PowerLaw(K, n)
     print(f"\nPower law (n = {n}, K = {K:g} Pa s^n): the pressure flux over the slot flux "
           "alone, against the Couette shear rate U/h over the pressure flow's wall shear rate "
           "(G h / (2K))^(1/n)\n")

@@ -51,7 +51,7 @@ from treadsim.physics.film import (LUMPED, channel_depth,  # noqa: E402
                                    complementarity, drag_stress, drain_condition, flux_terms,
                                    normal_stress, sliding_speed, storage, transport)
 from treadsim.physics.friction import friction  # noqa: E402
-from treadsim.physics.rheology import NEWTONIAN, FlowLaw  # noqa: E402
+from treadsim.physics.rheology import FlowLaw, Newtonian  # noqa: E402
 from treadsim.physics.shape import shape_height_ufl  # noqa: E402
 
 from .blocks import (CAVITATED, CAVITATION_MAX_IT, SLIDING_COLUMNS, SLOT_OPTIONS,  # noqa: E402
@@ -111,7 +111,7 @@ class RigidFilm(FilmBlock):
                  linear_solver: str = "auto"):
         self.pad, self.closures = pad, closures
         self.free_tilt = free_tilt
-        self.law = law or FlowLaw(NEWTONIAN, float(viscosity))
+        self.law = law or Newtonian(float(viscosity))
         if not self.law.linear:
             self.regularization = dolfinx.fem.Constant(pad.mesh, PETSc.ScalarType(1.0))
         self.eta, self.p0 = float(viscosity), float(nominal_pressure)

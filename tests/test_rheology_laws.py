@@ -17,7 +17,7 @@ import pytest
 from scipy.integrate import quad
 
 from treadsim.fem import MPI
-from treadsim.physics.rheology import FlowLaw
+from treadsim.physics.rheology import FlowLaw, HerschelBulkley, Newtonian, PowerLaw
 from treadsim.run import run_scene
 from treadsim.scene import scene_from_dict
 
@@ -46,11 +46,11 @@ def profile_flux(law: FlowLaw, gradient: float, gap: float = H) -> float:
 
 
 LAWS = {
-    "newtonian": FlowLaw("newtonian", 1.4),
-    "power-law n=0.4": FlowLaw("power-law", 10.0, 0.4),
-    "power-law n=1.6": FlowLaw("power-law", 0.5, 1.6),
-    "bingham": FlowLaw("herschel-bulkley", 2.0, 1.0, 50.0),
-    "herschel-bulkley n=0.5": FlowLaw("herschel-bulkley", 8.0, 0.5, 30.0),
+    "newtonian": Newtonian(1.4),
+    "power-law n=0.4": PowerLaw(10.0, 0.4),
+    "power-law n=1.6": PowerLaw(0.5, 1.6),
+    "bingham": HerschelBulkley(2.0, 1.0, 50.0),
+    "herschel-bulkley n=0.5": HerschelBulkley(8.0, 0.5, 30.0),
 }
 
 
@@ -67,7 +67,7 @@ def test_slot_flux_is_the_integrated_velocity_profile(name, wall_over_yield):
 
 
 def test_no_flow_below_yield_and_the_leak_of_the_regularized_film():
-    law = FlowLaw("herschel-bulkley", 2.0, 1.0, 50.0, regularization=1e-6)
+    law = HerschelBulkley(2.0, 1.0, 50.0, regularization=1e-6)
     below = 0.9 * law.yield_gradient(H)
     assert law.slot_flux(H, below) == 0.0
     assert profile_flux(law, below) == 0.0
@@ -79,7 +79,7 @@ def test_bingham_is_buckingham_reiner_and_the_factored_form_keeps_its_digits():
     """q = G h^3 (1 - a)^2 (2 + a) / (24 mu_p); near yield the expanded
     G h^3 (2 - 3a + a^3) / (24 mu_p) loses the digits the factored form keeps."""
     mu, tau_y = 2.0, 50.0
-    law = FlowLaw("herschel-bulkley", mu, 1.0, tau_y)
+    law = HerschelBulkley(mu, 1.0, tau_y)
     for a in (0.5, 0.9, 1 - 1e-4):
         gradient = 2 * tau_y / (a * H)
         a_exact = 2 * tau_y / (gradient * H)
@@ -98,7 +98,7 @@ def test_bingham_is_buckingham_reiner_and_the_factored_form_keeps_its_digits():
 def test_power_law_flux_is_the_closed_form(n):
     """q = (2n/(2n+1)) (h/2)^(2+1/n) (G/K)^(1/n), the cubic law at n = 1."""
     K, G = 3.0, 4e7
-    law = FlowLaw("power-law", K, n)
+    law = PowerLaw(K, n)
     closed = (2 * n / (2 * n + 1)) * (H / 2) ** (2 + 1 / n) * (G / K) ** (1 / n)
     assert law.slot_flux(H, G) == pytest.approx(closed, rel=1e-13)
     if n == 1.0:
@@ -106,7 +106,7 @@ def test_power_law_flux_is_the_closed_form(n):
 
 
 def test_the_gradient_floor_only_acts_below_it():
-    law = FlowLaw("power-law", 10.0, 0.4, regularization=1e-4)
+    law = PowerLaw(10.0, 0.4, regularization=1e-4)
     G, floor = 1e7, 1e3
     exact = law.slot_flux(H, G) / G
     assert law.regularized_conductance(H, G**2, floor) == pytest.approx(exact, rel=1e-7)

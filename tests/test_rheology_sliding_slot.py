@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
 from treadsim.fem import MPI
-from treadsim.physics.rheology import FlowLaw, sliding_slot
+from treadsim.physics.rheology import FlowLaw, HerschelBulkley, Newtonian, PowerLaw, sliding_slot
 from treadsim.run import run_scene
 from treadsim.scene import load_scene, scene_from_dict
 
@@ -61,10 +61,10 @@ def shot_flow(law, gradient, speed, guess):
     return found.x, shoot(law, gradient, speed, found.x)[1]
 
 
-POWER_04 = FlowLaw("power-law", 10.0, 0.4)
-POWER_16 = FlowLaw("power-law", 0.5, 1.6)
-BINGHAM = FlowLaw("herschel-bulkley", 1.0, 1.0, 100.0)
-HB = FlowLaw("herschel-bulkley", 8.0, 0.5, 30.0)
+POWER_04 = PowerLaw(10.0, 0.4)
+POWER_16 = PowerLaw(0.5, 1.6)
+BINGHAM = HerschelBulkley(1.0, 1.0, 100.0)
+HB = HerschelBulkley(8.0, 0.5, 30.0)
 CASES = {  # law, G (Pa/m), U (m/s): along, against and across the sliding
     "n=0.4 along": (POWER_04, [1e7, 0.0], [1e-3, 0.0]),
     "n=0.4 against": (POWER_04, [-1e7, 0.0], [1e-3, 0.0]),
@@ -106,7 +106,7 @@ def test_sliding_yields_a_stalled_bingham_film():
 
 
 def test_a_newtonian_slot_is_poiseuille_plus_couette_to_round_off():
-    law = FlowLaw("newtonian", 1.4)
+    law = Newtonian(1.4)
     gradient, speed = np.array([[1e7, 3e6], [-2e7, 0.0]]), np.array([[1e-3, 0.0], [2e-4, 1e-4]])
     flow = sliding_slot(law, np.full(2, H), gradient, speed)
     assert flow.flux == pytest.approx(speed * H / 2 - gradient * H**3 / (12 * 1.4), rel=1e-13)

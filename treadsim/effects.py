@@ -137,10 +137,7 @@ def rheology_effect(scene) -> dict:
                "yield_stress_pa": law.yield_stress, "regularization": law.regularization,
                "gradient_scale_pa_m": scale,
                "gradient_floor_pa_m": law.regularization * scale}
-    what = (f"power law (K = {law.consistency:.3g} Pa s^n, n = {law.flow_index:g})"
-            if law.yield_stress == 0 else
-            f"Herschel-Bulkley (K = {law.consistency:.3g} Pa s^n, n = {law.flow_index:g}, "
-            f"tau_y = {law.yield_stress:.3g} Pa)")
+    what = law.describe()
     reason = (f"{what}: the exact slot flux q(|grad p|, h), not linear in p; |grad p| "
               f"floored at {law.regularization:g} x p0 / a = {law.regularization * scale:.3g} "
               f"Pa/m (a = sqrt(3 <psi>) = {a:.3g} m)")
@@ -248,21 +245,15 @@ def interface_effect(scene, closures) -> dict:
                "contact_equilibrium_m": contact_eq, "roughness_scale_m": scale,
                "smooth_film_at_end_m": u_end}
     if u_eq is None:
-        field = ("interface.hamaker_constant" if law.model == "van-der-waals"
-                 else "interface.pressure_scale")
-        value = getattr(s.interface, field.split(".")[1])
-        raise SceneError(field, value, "an attractive film needs a contact law that "
+        value = getattr(s.interface, law.strength_field)
+        raise SceneError(f"interface.{law.strength_field}", value, "an attractive film needs a contact law that "
                          "outweighs it (surface.model with roughness): nothing stops the film "
                          "at u > 0" if contact_eq is None else "the attraction outweighs the "
                          "contact law at every separation: no equilibrium at u > 0")
     final = max(u_eq, u_end)
     share = abs(float(law.pressure(final))) / p0
     numbers["pressure_over_load_at_end"] = share
-    what = (f"Pi = A_H / (6 pi h^3) (A_H = {law.hamaker_constant:.3g} J"
-            + (", attractive: the film dewets" if law.hamaker_constant < 0 else "") + ")"
-            if law.model == "van-der-waals" else
-            f"Pi = P_s exp(-h / lambda) (P_s = {law.pressure_scale:.3g} Pa, lambda = "
-            f"{law.decay_length:.3g} m)")
+    what = law.words()
     if share < DISJOINING_NEGLIGIBLE:
         return _effect("none", f"{what}: |Pi| at the film's end ({final:.3g} m) is only "
                        f"{share:.3g} x p0 (threshold {DISJOINING_NEGLIGIBLE:g})", **numbers)

@@ -40,6 +40,8 @@ class VanDerWaals:
     """``Pi(h) = A_H / (6 pi h^3)``, Pa, with the Hamaker constant ``A_H`` (J, signed)."""
 
     model = "van-der-waals"
+    strength_field = "hamaker_constant"
+    """The ``[interface]`` field that sets the film's strength (named in its errors)."""
 
     def __init__(self, hamaker_constant: float):
         self.hamaker_constant = float(hamaker_constant)
@@ -60,12 +62,18 @@ class VanDerWaals:
     def describe(self) -> dict:
         return {"model": self.model, "hamaker_constant_j": self.hamaker_constant}
 
+    def words(self) -> str:
+        """The law in words, with its parameter (the interface effect's reason)."""
+        return (f"Pi = A_H / (6 pi h^3) (A_H = {self.hamaker_constant:.3g} J"
+                + (", attractive: the film dewets" if self.hamaker_constant < 0 else "") + ")")
+
 
 class Exponential:
     """``Pi(h) = P_s exp(-h / lambda)``, Pa: ``pressure_scale`` P_s (Pa), ``decay_length``
     lambda (m)."""
 
     model = "exponential"
+    strength_field = "pressure_scale"
 
     def __init__(self, pressure_scale: float, decay_length: float):
         self.pressure_scale, self.decay_length = float(pressure_scale), float(decay_length)
@@ -86,6 +94,10 @@ class Exponential:
     def describe(self) -> dict:
         return {"model": self.model, "pressure_scale_pa": self.pressure_scale,
                 "decay_length_m": self.decay_length}
+
+    def words(self) -> str:
+        return (f"Pi = P_s exp(-h / lambda) (P_s = {self.pressure_scale:.3g} Pa, lambda = "
+                f"{self.decay_length:.3g} m)")
 
 
 INTERFACE_LAWS = {"van-der-waals": lambda i: VanDerWaals(i.hamaker_constant),

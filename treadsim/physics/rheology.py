@@ -29,6 +29,7 @@ derivatives the film's Newton iteration needs (docs/rheology.md, "Under sliding"
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar, Protocol
 
 import numpy as np
 
@@ -54,29 +55,56 @@ def _step(x):
     return ufl.conditional(ufl.gt(x, 0.0), 1.0, 0.0)
 
 
-@dataclass(frozen=True)
-class FlowLaw:
-    """``tau = tau_y + K gdot^n`` in simple shear.
+class FlowLaw(Protocol):
+    """The interface a film takes of its fluid (``physics.film``: the slot flux, the drag;
+    ``treadsim.effects``: the estimates and the reason): Newtonian, power law and
+    Herschel-Bulkley implement it. Every method works on floats, numpy arrays and UFL.
 
     Attributes:
-        model: ``newtonian``, ``power-law`` or ``herschel-bulkley``.
-        consistency: K, Pa s^n (the viscosity eta of a Newtonian fluid, mu_p of Bingham's).
-        flow_index: n (1: Newtonian or Bingham; < 1 shear-thinning).
-        yield_stress: tau_y, Pa (0 without a yield stress).
-        regularization: delta, dimensionless: the leak of an unyielded film and the floor of
-            the gradient over its scale (0 for a Newtonian fluid, which needs neither).
+        model: ``fluid.model``.  linear: whether the flux is linear in the pressure gradient.
+        consistency: K, Pa s^n (eta of a Newtonian fluid).  flow_index: n.
+        yield_stress: tau_y, Pa (0 without one).
+        regularization: delta, the floor of the gradient over its scale and the leak of an
+            unyielded film (0 for a Newtonian fluid, which needs neither).
     """
 
     model: str
+    linear: bool
     consistency: float
-    flow_index: float = 1.0
+    flow_index: float
+    yield_stress: float
+    regularization: float
+
+    def shear_stress(self, rate):
+        """tau(gdot) of simple shear at ``rate >= 0`` (1/s), Pa."""
+
+    def slot_flux(self, gap, gradient):
+        """The exact flux of a slot, ``q(G, h)``, m^2/s."""
+
+    def regularized_conductance(self, gap, gradient_squared, gradient_floor: float):
+        """The film's conductance ``q / G``, m^3/(Pa s), floored and leaking below yield."""
+
+    def yield_gradient(self, gap):
+        """The gradient (Pa/m) at which the slot yields at its walls (0 without a yield)."""
+
+    def apparent_viscosity(self, rate: float) -> float:
+        """tau(gdot) / gdot, Pa s."""
+
+    def describe(self) -> str:
+        """The law in words, with its parameters (the rheology effect's reason)."""
+
+
+class _Slot:
+    """The slot flux of ``tau = tau_y + K gdot^n`` in factored form (the module docstring),
+    shared by the laws below, which say what K, n, tau_y and delta are."""
+
+    model: ClassVar[str]
     yield_stress: float = 0.0
     regularization: float = 0.0
 
     @property
     def linear(self) -> bool:
-        """Whether the flux is linear in the pressure gradient (Newtonian)."""
-        return self.model == NEWTONIAN
+        return False
 
     def shear_stress(self, rate):
         """tau(gdot) of simple shear at the shear rate ``rate >= 0`` (1/s), Pa; 0 at rest."""
@@ -129,13 +157,68 @@ class FlowLaw:
         return float(self.shear_stress(rate)) / rate
 
 
+@dataclass(frozen=True)
+class Newtonian(_Slot):
+    """``tau = eta gdot``: the flux ``-h^3 grad p / (12 eta)``, linear in p."""
+
+    viscosity: float
+    model: ClassVar[str] = NEWTONIAN
+    flow_index: ClassVar[float] = 1.0
+
+    @property
+    def consistency(self) -> float:
+        return self.viscosity
+
+    @property
+    def linear(self) -> bool:
+        return True
+
+    def describe(self) -> str:
+        return f"Newtonian (eta = {self.viscosity:.3g} Pa s)"
+
+
+@dataclass(frozen=True)
+class PowerLaw(_Slot):
+    """``tau = K gdot^n`` (``consistency`` K in Pa s^n, ``flow_index`` n, ``regularization``
+    delta)."""
+
+    consistency: float
+    flow_index: float
+    regularization: float = 0.0
+    model: ClassVar[str] = POWER_LAW
+
+    def describe(self) -> str:
+        return f"power law (K = {self.consistency:.3g} Pa s^n, n = {self.flow_index:g})"
+
+
+@dataclass(frozen=True)
+class HerschelBulkley(_Slot):
+    """``tau = tau_y + K gdot^n`` above the yield stress ``tau_y`` (Pa), at rest below it
+    (Bingham at n = 1)."""
+
+    consistency: float
+    flow_index: float
+    yield_stress: float
+    regularization: float = 0.0
+    model: ClassVar[str] = HERSCHEL_BULKLEY
+
+    def describe(self) -> str:
+        return (f"Herschel-Bulkley (K = {self.consistency:.3g} Pa s^n, n = "
+                f"{self.flow_index:g}, tau_y = {self.yield_stress:.3g} Pa)")
+
+
+FLOW_LAWS = {
+    NEWTONIAN: lambda f: Newtonian(f.viscosity),
+    POWER_LAW: lambda f: PowerLaw(f.consistency, f.flow_index, f.regularization),
+    HERSCHEL_BULKLEY: lambda f: HerschelBulkley(f.consistency, f.flow_index, f.yield_stress,
+                                                f.regularization),
+}
+"""``fluid.model`` -> the law of the scene's ``[fluid]`` table (the registry of laws)."""
+
+
 def flow_law(fluid) -> FlowLaw:
     """The flow law of a scene's ``[fluid]`` table (``treadsim.scene.Fluid``)."""
-    if fluid.model == NEWTONIAN:
-        return FlowLaw(NEWTONIAN, fluid.viscosity)
-    return FlowLaw(fluid.model, fluid.consistency, fluid.flow_index,
-                   fluid.yield_stress if fluid.model == HERSCHEL_BULKLEY else 0.0,
-                   fluid.regularization)
+    return FLOW_LAWS[fluid.model](fluid)
 
 
 SLOT_NODES = 12

@@ -4,6 +4,7 @@ the same timeseries (theta's columns too) to 1e-8 relative."""
 import textwrap
 
 import numpy as np
+import pytest
 
 from conftest import serial_and_two_ranks, worst_rank_difference
 
@@ -20,6 +21,7 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.mpi
 def test_serial_and_two_ranks_cavitate_alike(tmp_path):
     one, two = serial_and_two_ranks(SCRIPT, tmp_path)
     assert len(one["time_s"]) > 20
@@ -49,6 +51,7 @@ COMPLIANT_SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.mpi
 def test_a_cavitating_compliant_layer_serial_and_two_ranks_alike(tmp_path):
     one, two = serial_and_two_ranks(COMPLIANT_SCRIPT, tmp_path)
     assert one["cavitated_area_ratio"][-1] > 0.3

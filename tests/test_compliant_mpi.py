@@ -2,6 +2,8 @@
 
 import textwrap
 
+import pytest
+
 from conftest import serial_and_two_ranks, worst_rank_difference
 
 SCRIPT = textwrap.dedent("""
@@ -16,6 +18,7 @@ SCRIPT = textwrap.dedent("""
     run_scene(sc, sys.argv[1], MPI.COMM_WORLD, [])
 """)
 
+@pytest.mark.mpi
 def test_serial_and_two_ranks_agree(tmp_path):
     one, two = serial_and_two_ranks(SCRIPT, tmp_path, timeout=900)
     worst, key = worst_rank_difference(one, two)

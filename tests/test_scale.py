@@ -103,6 +103,7 @@ def test_mesh_cache_hit_gives_identical_results_and_a_viscosity_sweep_meshes_onc
         first.summary["mesh"]["elements"]
 
 
+@pytest.mark.mpi
 def test_a_mesh_cache_hit_on_two_ranks_gives_the_run_that_meshed(tmp_path, monkeypatch):
     """Under ``mpiexec -n 2`` the run that meshes (rank 0) and the run that reads the cached
     mesh (each rank its share) give the same time series, to the byte; the one-rank hit of the

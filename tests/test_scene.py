@@ -103,6 +103,7 @@ def test_scene_reference_doc_is_current():
         "regenerate: python -m treadsim.scene > docs/scene.md"
 
 
+@pytest.mark.mpi
 def test_bad_scene_under_two_ranks_is_one_line_exit_2(tmp_path):
     from conftest import own_lines, run_cli
 

@@ -3,6 +3,8 @@
 
 import textwrap
 
+import pytest
+
 from conftest import serial_and_two_ranks, worst_rank_difference
 
 SCRIPT = textwrap.dedent("""
@@ -17,6 +19,7 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.mpi
 def test_serial_and_two_ranks_slide_alike(tmp_path):
     one, two = serial_and_two_ranks(SCRIPT, tmp_path)
     assert len(one["time_s"]) > 20
@@ -34,6 +37,7 @@ COMPLIANT_SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.mpi
 def test_a_sliding_compliant_layer_serial_and_two_ranks_alike(tmp_path):
     one, two = serial_and_two_ranks(COMPLIANT_SCRIPT, tmp_path)
     assert len(one["time_s"]) > 20
@@ -54,6 +58,7 @@ TILT_SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.mpi
 def test_a_free_tilt_serial_and_two_ranks_alike(tmp_path):
     one, two = serial_and_two_ranks(TILT_SCRIPT, tmp_path)
     assert len(one["time_s"]) > 20
@@ -70,6 +75,7 @@ COMPLIANT_TILT_SCRIPT = textwrap.dedent("""
 """)
 
 
+@pytest.mark.mpi
 def test_a_compliant_layer_free_to_tilt_serial_and_two_ranks_alike(tmp_path):
     one, two = serial_and_two_ranks(COMPLIANT_TILT_SCRIPT, tmp_path)
     assert one["tilt_rad"][-1] < -1e-5  # the friction's moment: the leading edge down

@@ -5,6 +5,7 @@ import json
 import textwrap
 
 import numpy as np
+import pytest
 
 from conftest import run_cli, run_python
 
@@ -70,6 +71,7 @@ def _agree(runs: dict) -> None:
         assert iterative["ksp"] > direct["ksp"]  # Krylov iterations against one LU each
 
 
+@pytest.mark.mpi
 def test_iterative_and_direct_series_agree_serial_and_on_two_ranks(tmp_path):
     serial, two = _runs(tmp_path, 1), _runs(tmp_path, 2)
     _agree(serial)

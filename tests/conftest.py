@@ -13,8 +13,35 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENES = ROOT / "studies" / "scenes"
 
 
+_running = None
+"""The test item pytest is running (set by ``pytest_runtest_protocol``), else None."""
+
+
+@pytest.hookimpl(wrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    global _running
+    _running = item
+    try:
+        return (yield)
+    finally:
+        _running = None
+
+
+def require_mpi_mark(item) -> None:
+    """Fail unless ``item`` (a running test) carries ``@pytest.mark.mpi``: `make check`
+    deselects the tests that start mpiexec by that mark."""
+    if item is None:
+        pytest.fail("mpiexec started outside a running test", pytrace=False)
+    if item.get_closest_marker("mpi") is None:
+        pytest.fail(f"{item.nodeid} starts mpiexec but is not marked @pytest.mark.mpi "
+                    "(for a parametrized case: pytest.param(..., marks=pytest.mark.mpi))",
+                    pytrace=False)
+
+
 def mpiexec() -> str:
-    """The mpiexec that belongs to this Python (the wheel's, in the venv), else PATH's."""
+    """The mpiexec that belongs to this Python (the wheel's, in the venv), else PATH's; every
+    command under mpiexec gets it here, so only from a test marked ``mpi``."""
+    require_mpi_mark(_running)
     here = Path(sys.executable).parent / "mpiexec"
     found = str(here) if here.exists() else shutil.which("mpiexec")
     if not found:

@@ -35,3 +35,18 @@ def test_this_unmarked_test_cannot_start_mpiexec(tmp_path):
     with pytest.raises(pytest.fail.Exception, match="not marked @pytest.mark.mpi"):
         run_python(script, ranks=2)
     assert run_python(script).returncode == 0  # serial needs no mark
+
+
+def test_no_test_file_spells_a_launcher_of_its_own():
+    """A command naming ``mpiexec`` itself would skip ``conftest.mpiexec()`` and its check."""
+    import ast
+
+    found = []
+    for path in sorted(conftest.ROOT.glob("tests/*.py")):
+        if path.name in ("conftest.py", "test_marks.py"):  # the launcher; the names below
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) \
+                    and node.value.strip().split("/")[-1] in ("mpiexec", "mpirun", "srun"):
+                found.append(f"{path.name}:{node.lineno}")
+    assert not found, f"use conftest.mpiexec() (it checks the mpi mark): {found}"

@@ -1,11 +1,12 @@
-# Two commands for a newcomer: `make demo` and `make test`. Both create .venv when needed.
+# Two commands for a newcomer: `make demo` and `make test` (the whole suite, CI's command);
+# `make check` is the fast part (no mpi, no slow tests). All create .venv when needed.
 VENV    ?= .venv
 PY      := $(VENV)/bin/python
 STAMP   := $(VENV)/.treadsim-installed
 DEMO    ?= results/demo
 export PATH := $(abspath $(VENV))/bin:$(PATH)
 
-.PHONY: demo test venv clean
+.PHONY: demo test check venv clean
 
 venv: $(STAMP)
 
@@ -21,6 +22,9 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(PY) -m pytest -q
+
+check: $(STAMP)
+	$(PY) -m pytest -q -m "not mpi and not slow"
 
 clean:
 	rm -rf $(VENV) results .pytest_cache

@@ -64,6 +64,7 @@ def crown_1d(cells=800):
     return r
 
 
+@pytest.mark.slow
 def test_crowned_pad_with_zero_cavitation_pressure_matches_the_1d_solver_and_swift_stieber():
     """Load within 1 % at mesh_size 2, converging under refinement; the rupture point within
     a cell of the 1D solver's and of the Swift-Stieber closed form."""

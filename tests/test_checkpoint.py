@@ -126,9 +126,10 @@ def _checkpoint_at(out, t: float) -> bool:
 @pytest.mark.parametrize("name, ranks, sig", [
     ("rigid", 1, signal.SIGTERM),  # the checkpoint written as the run stops
     ("rigid", 1, signal.SIGKILL),  # no chance to write one: the third output's checkpoint
-    pytest.param("compliant", 1, signal.SIGTERM, marks=pytest.mark.slow),
-    pytest.param("rigid", 2, signal.SIGTERM, marks=[pytest.mark.mpi, pytest.mark.slow]),
+    ("compliant", 1, signal.SIGTERM),
+    pytest.param("rigid", 2, signal.SIGTERM, marks=pytest.mark.mpi),
 ])
+@pytest.mark.slow
 def test_a_stopped_run_resumed_gives_the_run_left_alone(scenes, left_alone, tmp_path, name,
                                                         ranks, sig):
     alone, third = left_alone(name, ranks), THIRD_OUTPUT[name]

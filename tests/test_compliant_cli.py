@@ -4,6 +4,8 @@ policy (one line naming the time, the residual and what to try; all output so fa
 import csv
 import json
 
+import pytest
+
 from conftest import run_cli
 
 SCENE = """
@@ -31,6 +33,7 @@ time_tolerance = 1e-3
 """
 
 
+@pytest.mark.slow
 def test_run_writes_the_compliant_outputs(tmp_path):
     scene = tmp_path / "s.toml"
     scene.write_text(SCENE.format(surface='model = "exponential"\nbeta = 0.5\nu0 = "10 nm"'))
@@ -48,6 +51,7 @@ def test_run_writes_the_compliant_outputs(tmp_path):
     assert summary["milestones"]["separation"]["1e-06"] > 0
 
 
+@pytest.mark.slow
 def test_smooth_soft_layer_seals_its_edges_on_the_wall(tmp_path):
     """A smooth pair has no contact law: the soft layer's edges close (u -> 0 at p = 0) onto
     the solver's wall (u_wall = 1 nm) instead of failing; the pocket stays trapped."""

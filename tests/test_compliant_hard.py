@@ -56,6 +56,7 @@ def check_run(name, sc, outdir, pad=None, max_steps=MAX_STEPS):
 
 
 @pytest.mark.parametrize("eta", [1e-3, 1e3], ids=["water", "grease"])
+@pytest.mark.slow
 def test_water_and_grease_from_1mm_with_a_10nm_contact_law(eta, tmp_path):
     """1 mm film, u0 = 10 nm exponential contact, 1e-9 s to 1e10 s: the edges seal first
     (the trapped pocket), the film ends at the contact law's equilibrium."""
@@ -71,6 +72,7 @@ def test_water_and_grease_from_1mm_with_a_10nm_contact_law(eta, tmp_path):
         assert float(last["contact_load_share"]) == pytest.approx(1.0, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_initial_film_ending_near_1um(tmp_path):
     """Glycerol from 1 mm to about 1 um: a 0.2 um contact law, equilibrium 0.61 um."""
     sc = compliant_scene(fluid={"viscosity": 1.4}, time={"start": 1e-9, "end": 1e10},
@@ -79,6 +81,7 @@ def test_initial_film_ending_near_1um(tmp_path):
     assert 0.3e-6 < summary["final"]["separation_m"] < 3e-6
 
 
+@pytest.mark.slow
 def test_rough_surface_near_percolation(tmp_path):
     """Persson contact and Bruggeman flow factor at 2 MPa: A/A0 approaches the percolation
     threshold 0.42, phi_p -> 0 traps the fluid (the film stops draining), no failure."""
@@ -98,6 +101,7 @@ def test_rough_surface_near_percolation(tmp_path):
     assert float(rows[-1]["fluid_pressure_pa"]) > 0.3 * 2e6  # fluid still trapped
 
 
+@pytest.mark.slow
 def test_resolved_channel_1000_times_narrower(tmp_path):
     """Two 12.5 mm blocks and a 25 um wide, 1 mm deep resolved channel (1000x narrower than
     the pad), water, 10 nm contact law, 1e-9 s to 1e10 s."""

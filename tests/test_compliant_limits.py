@@ -23,6 +23,7 @@ def compliant_film(pad, scale):
     return CompliantFilm(pad, smooth(), ETA, P0, E, H0, modulus_scale=scale)
 
 
+@pytest.mark.slow
 def test_stiff_layer_is_the_rigid_block():
     """E_eff x 1e9 on a smooth strip: the mean separation at 19 output times matches the rigid
     solver on the same mesh to 1e-4 and eq. (10) to the mesh's accuracy."""
@@ -87,6 +88,7 @@ def test_early_central_deflection_is_h0_p0_over_E_eff():
     assert (centre - edge) == pytest.approx(expected, rel=1e-2)
 
 
+@pytest.mark.slow
 def test_soft_layer_is_the_local_balance(tmp_path):
     """E_eff x 1e-4 (deflection ~0.8 m, far beyond the film): a regular case, the local balance
     becomes p + p_cont(u) = Lambda = p0 everywhere."""

@@ -43,6 +43,7 @@ def bonded(disc):
     return ElasticBlock(disc, E, 0.5, lower="bonded")
 
 
+@pytest.mark.slow
 def test_lubricated_compression_matches_the_winkler_modulus(disc):
     block = ElasticBlock(disc, E, 0.5, lower="frictionless")
     delta = 1e-6
@@ -60,6 +61,7 @@ def test_lubricated_compression_matches_the_winkler_modulus(disc):
     assert plate[1] == pytest.approx(-force, rel=1e-8)  # the plate carries the same load
 
 
+@pytest.mark.slow
 def test_bonded_compression_matches_gent(disc, bonded):
     delta = 1e-6
     bonded.set_plate()
@@ -95,6 +97,7 @@ def test_bonded_tilt_and_shear_match_the_layer_estimates(disc, bonded):
     assert fx_tilt / theta == pytest.approx(moment_shear / dx, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_uniform_pressure_compresses_only_the_edges(disc):
     block = ElasticBlock(disc, E, 0.5, lower="traction")
     pressure = 1e4

@@ -31,6 +31,7 @@ from treadsim.solvers.stepping import StepControl
 RAW = ELASTIC_BOX
 
 
+@pytest.mark.slow
 def test_the_coupled_state_is_the_bodys_deflection_and_conserves_volume():
     problem = resolve(scene_from_dict(RAW))
     s = problem.scene
@@ -60,6 +61,7 @@ def test_the_coupled_state_is_the_bodys_deflection_and_conserves_volume():
     assert max(r["volume_balance_error"] for r in rows) < 1e-6
 
 
+@pytest.mark.slow
 def test_elastic_slides_in_plan_and_is_refused_for_nu_zero(tmp_path):
     scene = tmp_path / "s.toml"
     scene.write_text(_toml(RAW))

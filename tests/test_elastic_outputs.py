@@ -51,6 +51,7 @@ def elastic_run(tmp_path_factory):
 
 
 @pytest.mark.skipif(not dolfinx.has_adios2, reason="VTX needs dolfinx built with ADIOS2")
+@pytest.mark.slow
 def test_body_snapshots_hold_the_p2_displacement_whose_lower_face_is_the_films_deflection(
         elastic_run):
     summary = json.loads((elastic_run / "summary.json").read_text())
@@ -74,6 +75,7 @@ def test_body_snapshots_hold_the_p2_displacement_whose_lower_face_is_the_films_d
     assert w_film == pytest.approx(w_body, rel=1e-2)
 
 
+@pytest.mark.slow
 def test_centre_line_csv_has_the_deflection_beside_the_separation(elastic_run):
     with open(elastic_run / "centre_line.csv") as f:
         rows = list(csv.DictReader(f))

@@ -84,6 +84,7 @@ def _edge_contact(film) -> tuple[float, float]:
     return tuple(out)
 
 
+@pytest.mark.slow
 def test_the_leading_edge_presses_down_under_friction_where_the_winkler_layer_cannot():
     elastic, rows = _run(RAW, "elastic")
     lead, trail = _edge_contact(elastic)
@@ -125,6 +126,7 @@ def test_a_stiff_block_held_over_a_smooth_substrate_drags_eta_u_a_over_h():
     assert abs(last["normal_force_n"]) < 1e-3 * 0.16e6 * area
 
 
+@pytest.mark.slow
 def test_a_free_plate_tilts_its_leading_edge_down_and_balances_the_friction_moment(tmp_path):
     raw = RAW | {"block": {"tilt": "free"},
                  "time": {"start": "1e-3 s", "end": "3e-3 s", "outputs": []}}

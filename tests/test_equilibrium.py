@@ -44,6 +44,7 @@ time_tolerance = 1e-6
 """
 
 
+@pytest.mark.slow
 def test_strip_reaches_equilibrium_contact_at_the_quadrature_time(tmp_path):
     """Eq. (6) with eq. (8): du/dt = -u^3 (p0 - beta E* e^(-u/u0)) / (4 eta a^2) on the strip
     (a = 5 mm; the 100 mm length adds < 1e-3 of end drainage), so the load share reaches

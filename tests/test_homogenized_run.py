@@ -24,6 +24,7 @@ def _pad(treatment):
     })
 
 
+@pytest.mark.slow
 def test_homogenized_level_matches_the_resolved_one_and_is_faster(tmp_path):
     runs = {}
     for treatment in ("resolved", "homogenized"):

@@ -20,9 +20,10 @@ from conftest import ROOT, SCENES, run_cli
 
 CASES = [("block1.toml", []),
          ("block1.toml", ["numerics.method=full"]),
-         ("grooves3.toml", ["numerics.mesh_size=2"]),
-         ("protocol_block1.toml", ["sliding.velocity=0", "effects.block=elastic",
-                                   "numerics.mesh_size=2", "time.end=10"])]
+         pytest.param("grooves3.toml", ["numerics.mesh_size=2"], marks=pytest.mark.slow),
+         pytest.param("protocol_block1.toml", ["sliding.velocity=0", "effects.block=elastic",
+                                               "numerics.mesh_size=2", "time.end=10"],
+                      marks=pytest.mark.slow)]
 
 
 def _cpu_seconds(args: list, env: dict) -> float:

@@ -328,6 +328,7 @@ def test_item11_run_says_where_the_results_are_with_a_headline(block1_run):
                         f"{final['contact_area_ratio']:.3g}")
 
 
+@pytest.mark.slow
 def test_item11_surface_says_where_the_results_are_with_a_headline(tmp_path):
     out = tmp_path / "surface"
     r = run_cli("surface", SCENES / "block1.toml", "-o", out)
@@ -391,6 +392,7 @@ def test_item17_plan_estimate_includes_set_up_and_compilation():
 
 # --- item 12: exit codes and -v / -q ------------------------------------------------------------
 
+@pytest.mark.slow
 def test_item12_solver_failure_exits_3_and_bad_input_2(tmp_path, strip_scene):
     failed = run_cli("run", strip_scene, "-o", tmp_path / "a", "--", "-snes_max_it", "0")
     assert failed.returncode == 3
@@ -399,6 +401,7 @@ def test_item12_solver_failure_exits_3_and_bad_input_2(tmp_path, strip_scene):
     assert bad.returncode == 2 and not (tmp_path / "b").exists()
 
 
+@pytest.mark.slow
 def test_item12_quiet_and_verbose(tmp_path, strip_scene):
     quiet = run_cli("-q", "run", strip_scene, "-o", tmp_path / "q")
     assert quiet.returncode == 0 and quiet.stdout == "" and quiet.stderr == ""
@@ -413,6 +416,7 @@ def test_item12_quiet_and_verbose(tmp_path, strip_scene):
 
 # --- item 13: provenance in summary.json --------------------------------------------------------
 
+@pytest.mark.slow
 def test_item13_summary_records_how_it_was_made(tmp_path, strip_scene):
     import basix
     import ffcx

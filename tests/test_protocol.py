@@ -92,6 +92,7 @@ def test_a_smooth_rigid_strip_sliding_has_the_closed_form_metrics():
     assert x_star <= sliding["distance_to_steady_friction_m"] <= x_star + step * (1 + 1e-9)
 
 
+@pytest.mark.slow
 def test_longer_waiting_gives_higher_break_loose_friction():
     """The compliant strip (water, exponential contact) waiting 10, 60, 300 and 600 s, then
     sliding 2 mm: the break-loose friction rises strictly with the wait."""
@@ -154,6 +155,7 @@ def test_a_fitted_study_changes_only_the_fitted_yield_stress(name, fitted):
         assert a.values == b.values
 
 
+@pytest.mark.slow
 def test_a_sliding_study_writes_the_friction_columns_and_plot(tmp_path):
     """Two rigid Block1 cases on the tile in glycerol (the reduced method, seconds each):
     results.csv holds the friction columns as their runs' summary.json has them, the longer

@@ -23,6 +23,7 @@ def _rows(folder):
         return list(csv.DictReader(fh))
 
 
+@pytest.mark.slow
 def test_item10_squeeze_to_equilibrium_is_monotone_with_fluid_pressure_nonnegative(tmp_path):
     """Block1 run to 1e7 s reaches its equilibrium (u - u_eq < 1e-6 u_eq): u never rises and
     the fluid pressure never turns negative (before: rises of 2e-5, p_fluid down to -1.5 Pa)."""
@@ -54,7 +55,7 @@ def _integrate(scene, pad, table, closures):
                      table_points=s.numerics.table_points)
 
 
-@pytest.mark.parametrize("u0", ["100 um", "0.3 um"])
+@pytest.mark.parametrize("u0", [pytest.param("100 um", marks=pytest.mark.slow), "0.3 um"])
 def test_item10_quadrature_matches_a_tight_radau_solution(u0):
     """Closing (100 um) and opening (0.3 um < u_eq = 1.52 um) Block1 films to 1e7 s: u(t) at
     the default tolerance within 1e-6 of Radau at rtol 1e-12 written here, in linear time."""

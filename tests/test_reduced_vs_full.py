@@ -15,6 +15,7 @@ def _scene(method):
         f'numerics.method="{method}"', "numerics.time_tolerance=1e-5"])
 
 
+@pytest.mark.slow
 def test_reduced_method_matches_the_full_transient_within_one_percent(tmp_path):
     full = run_scene(_scene("full"), tmp_path / "full", MPI.COMM_WORLD, [],
                      progress=False).summary

@@ -50,7 +50,7 @@ def power_law(K, n):
     return {"model": "power-law", "consistency": K, "flow_index": n}
 
 
-@pytest.mark.parametrize("n, K", [(0.4, 10.0), (1.6, 0.5)])
+@pytest.mark.parametrize("n, K", [pytest.param(0.4, 10.0, marks=pytest.mark.slow), (1.6, 0.5)])
 def test_power_law_strip_thins_as_the_closed_form(n, K):
     w = 0.01
     C = squeeze_constant(n, K, P0 * (n + 2) / (w / 2) ** (n + 1))
@@ -63,6 +63,7 @@ def test_power_law_strip_thins_as_the_closed_form(n, K):
 
 
 @pytest.mark.parametrize("n, K", [(0.5, 10.0), (1.0, 1.4)])
+@pytest.mark.slow
 def test_power_law_disc_thins_as_the_closed_form_and_stefan_at_n_1(n, K):
     """The polygonal rim's area A_h (< pi R^2) is the disc of radius sqrt(A_h/pi) the mesh
     solves: the closed form is taken at that radius (time ~ R^((n+1)/n))."""
@@ -92,6 +93,7 @@ def test_newton_converges_for_a_strongly_shear_thinning_film():
     assert measured_time(levels) / time_between(C, n) == pytest.approx(1.0, abs=3e-3)
 
 
+@pytest.mark.slow
 def test_the_compliant_layer_takes_the_law_and_is_the_rigid_strip_when_stiff():
     """The compliant layer builds its film rows from the same flux terms: with its moduli
     scaled by 1e6 the layer barely deflects and the strip thins as the rigid closed form."""

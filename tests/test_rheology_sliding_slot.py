@@ -175,6 +175,7 @@ def squeezed_as_newtonian(series, rel):
     return waited, h[-1]
 
 
+@pytest.mark.slow
 def test_sliding_squeezes_a_stalled_bingham_strip_as_a_newtonian_one():
     """A rigid flat strip drained at x = +-w/2 stalls near ``h_stall = tau_y w / (2 p0)`` = 50 um
     while it waits. Sliding at U with ``mu_p U / h`` above the pressure flow's largest wall
@@ -190,6 +191,7 @@ def test_sliding_squeezes_a_stalled_bingham_strip_as_a_newtonian_one():
         (TAU_Y + MU * SPEED / end) * area, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_the_compliant_layer_takes_the_coupled_law_and_is_the_rigid_strip_when_stiff():
     """The compliant layer's rows take the same coupled term (at their vertex quadrature):
     with its moduli scaled by 1e6 the sliding strip squeezes as the rigid closed form."""
@@ -200,6 +202,7 @@ def test_the_compliant_layer_takes_the_coupled_law_and_is_the_rigid_strip_when_s
     squeezed_as_newtonian(result.series, rel=3e-3)
 
 
+@pytest.mark.slow
 def test_a_stalled_paste_on_the_compliant_layer_drags_as_its_plane_couette_flow():
     """Block1 (25 x 50 mm) on the compliant layer in a 3 kPa paste: the wait leaves a stalled
     film of ~76 um, pressed into contact at the drained edges, where the gap spans decades in
@@ -224,6 +227,7 @@ def test_a_stalled_paste_on_the_compliant_layer_drags_as_its_plane_couette_flow(
     assert drag[sliding] == pytest.approx((tau_y + K * (U / u[sliding]) ** n) * area, rel=0.2)
 
 
+@pytest.mark.slow
 def test_a_stiff_mud_on_a_compliant_block_solves_every_sliding_step():
     """One 6.25 mm block of the mud fit's hard case (studies/sliding_mud_fit.toml: compliant,
     tau_y = 300 Pa, K = 1 Pa s^n, n = 0.4), 10 s of waiting, then 0.6 s of sliding: where the

@@ -85,6 +85,7 @@ def test_the_1d_reference_approaches_the_stall_algebraically():
     assert (h(1e6) - H_STALL) * 1e6 / constant == pytest.approx(1.0, abs=1e-3)
 
 
+@pytest.mark.slow
 def test_a_bingham_strip_stalls_at_tau_y_w_over_2p0_with_2p0_at_its_centre(strip_run):
     film, levels, _ = strip_run
     assert levels[-1].u == pytest.approx(H_STALL, rel=2e-4)
@@ -92,6 +93,7 @@ def test_a_bingham_strip_stalls_at_tau_y_w_over_2p0_with_2p0_at_its_centre(strip
     assert centre_pressure(film, x0, 0.25e-3) / P0 == pytest.approx(2.0, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_the_strip_approaches_and_reaches_1_01_h_stall_as_the_1d_reference(strip_run):
     _, levels, _ = strip_run
     t = np.array([lv.t for lv in levels])
@@ -108,6 +110,7 @@ def test_the_strip_approaches_and_reaches_1_01_h_stall_as_the_1d_reference(strip
     assert late == pytest.approx(1.0, abs=1e-2)
 
 
+@pytest.mark.slow
 def test_a_bingham_disc_stalls_at_2_tau_y_r_over_3p0_with_3p0_at_its_centre():
     """On an unstructured P1 mesh the stall film converges at first order (the discrete
     pressure under the constraint |grad p| <= G_y is a mesh-dependent distance function): the

@@ -38,6 +38,7 @@ def test_package_import_leaves_dolfinx_alone_and_run_is_callable():
     assert out.stdout.strip() == "ok", out.stderr
 
 
+@pytest.mark.slow
 def test_run_without_a_folder_returns_the_series_and_the_summary(tmp_path):
     """``treadsim.run(scene)`` writes nothing and gives the same numbers as the folder run."""
     import treadsim
@@ -91,6 +92,7 @@ def test_interrupt_stops_a_full_run_after_the_rows_so_far(tmp_path, monkeypatch)
     assert not (tmp_path / "summary.json").exists()
 
 
+@pytest.mark.slow
 def test_misspelt_petsc_option_is_named_and_global_options_reach_petsc(tmp_path):
     """``-snes_rtoll`` (misspelt) is reported on stderr as unused; ``-options_left`` is
     PETSc's own (it prints its report at exit), not a solver's."""

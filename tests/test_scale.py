@@ -18,6 +18,7 @@ def _pad(scene):
     return build_pad(scene.geometry, scene.numerics, MPI.COMM_WORLD)
 
 
+@pytest.mark.slow
 def test_iterative_and_direct_tables_agree_to_the_table_tolerance(tmp_path, monkeypatch):
     """The CG + GAMG table (warm starts, ksp_rtol from the tolerance) and the MUMPS table of
     a pad with resolved channels (conductance contrasts up to 1e17 at 1 nm) give the same G
@@ -70,6 +71,7 @@ def _entries(cache):
     return entries
 
 
+@pytest.mark.slow
 def test_mesh_cache_hit_gives_identical_results_and_a_viscosity_sweep_meshes_once(
         tmp_path, monkeypatch):
     """A second run of the same pad, at another viscosity, reads the cached dolfinx mesh
@@ -144,6 +146,7 @@ def test_the_cache_key_holds_what_is_meshed():
     assert key('geometry.sector_angle="30 deg"') != homogenized
 
 
+@pytest.mark.slow
 def test_a_written_msh_or_xdmf_is_the_input_of_a_run(tmp_path, monkeypatch):
     """``treadsim mesh`` writes pad.msh and pad.xdmf; a run with ``geometry.mesh_file`` = either
     gives the same time series as the run that meshes; a file without the pad's groups (or
@@ -212,6 +215,7 @@ def _write_square_xdmf(path, cell_tag: int, facet_tag: int) -> None:
             f.write_meshtags(t, mesh.geometry)
 
 
+@pytest.mark.slow
 def test_two_processes_meshing_the_same_pad_at_once_share_one_whole_entry(tmp_path):
     """Two runs started together on an empty cache (each meshes and writes the entry to a
     temporary folder renamed into place, or reads the other's): both succeed, one complete

@@ -65,6 +65,7 @@ def test_pressure_is_proportional_to_eta_U_and_the_drag_is_the_closed_form():
         drag / cf.tilted_pad_load(ETA, U, W, g1, g0), rel=2e-3)
 
 
+@pytest.mark.slow
 def test_rayleigh_step_is_exact_on_a_mesh_with_a_line_at_the_step():
     sc = strip_scene({"kind": "step", "step_height": 10e-6, "step_length": 0.01})
     row, _ = steady_row(sc)
@@ -74,6 +75,7 @@ def test_rayleigh_step_is_exact_on_a_mesh_with_a_line_at_the_step():
     assert row["max_fluid_pressure_pa"] == pytest.approx(peak, rel=1e-9)
 
 
+@pytest.mark.slow
 def test_tilt_flat_pad_load_and_its_larger_pressure_than_the_tilt_alone():
     shape = {"kind": "tilt-flat", "rise": 10e-6, "flat_length": 0.01}
     loads = [steady_row(strip_scene(shape, mesh_size=ms))[0]["normal_force_n"] / WIDTH
@@ -85,6 +87,7 @@ def test_tilt_flat_pad_load_and_its_larger_pressure_than_the_tilt_alone():
     assert flat_land["max_fluid_pressure_pa"] > 1.2 * tilt_alone["max_fluid_pressure_pa"]
 
 
+@pytest.mark.slow
 def test_force_control_settles_at_g0_and_relaxes_at_the_rate_of_the_pad_ode():
     """Held level at p0: u -> u* of eq. (12) at the load, u - u* ~ exp(-lambda t)."""
     rise = 20e-6
@@ -106,6 +109,7 @@ def test_force_control_settles_at_g0_and_relaxes_at_the_rate_of_the_pad_ode():
     assert rates[1] == pytest.approx(lam, rel=1e-2)
 
 
+@pytest.mark.slow
 def test_a_flat_block_sliding_on_a_uniform_film_squeezes_as_standing_still():
     """The Couette flux of a uniform film is divergence-free: the same u(t) to 1e-8."""
     from treadsim.solvers.integrate import integrate
@@ -132,6 +136,7 @@ def test_a_flat_block_sliding_on_a_uniform_film_squeezes_as_standing_still():
     assert standing[-1, 1] < 0.1 * standing[0, 1]
 
 
+@pytest.mark.slow
 def test_a_sliding_run_writes_its_columns_summary_and_plots(tmp_path):
     """Gap control: nothing before the start (no squeeze), the start hit exactly, then the
     steady eq. (12) pad at once; the steps after it are L/U / 20."""

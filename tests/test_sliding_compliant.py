@@ -22,6 +22,7 @@ from treadsim.solvers.blocks import SLIDING_COLUMNS
 
 
 
+@pytest.mark.slow
 def test_sliding_thins_the_mean_film_faster_than_standing_still_and_writes_its_columns(
         tmp_path):
     sliding = strip_run(tmp_path / "slide")
@@ -68,6 +69,7 @@ def test_the_pressure_stays_non_negative_at_a_high_peclet_number():
     assert np.max(s["max_fluid_pressure_pa"][slid]) < 1.2 * P0
 
 
+@pytest.mark.slow
 def test_gap_control_of_a_stiff_layer_carries_the_rigid_pads_eq12_load():
     """load.mode = 'gap': the plate held where the unloaded layer lies 10 um above the
     substrate; a stiff layer (deflection p h0 / E_eff ~ 1e-11 m) carries eq. (12)'s normal
@@ -87,6 +89,7 @@ def test_gap_control_of_a_stiff_layer_carries_the_rigid_pads_eq12_load():
     assert np.all(stiff["normal_force_n"][stiff["time_s"] <= 1.0] < 1e-6 * exact)
 
 
+@pytest.mark.slow
 def test_a_stiff_cavitating_layer_held_at_a_gap_is_the_crowned_pads_swift_stieber_film():
     """Mass-conserving cavitation in the layer (p_cav = 0): a stiff layer held 2 um over the
     crowned strip slides into the rigid pad's steady film: the same cavitated area, the load

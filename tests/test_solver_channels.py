@@ -1,10 +1,12 @@
 """Resolved channels: as their depth grows, the blocks squeeze out as if the channel drained."""
 
 import numpy as np
+import pytest
 
 from solver_cases import film_for, rate_at, scene
 
 
+@pytest.mark.slow
 def test_resolved_channel_approaches_drained_channel():
     block, gap, width, u = 4e-3, 1e-3, 8e-3, 1e-5
     drained = film_for(scene({"kind": "rectangle", "length": block, "width": width},

@@ -16,6 +16,7 @@ def rectangle_mean_psi(a, b, terms=401):
     return float(np.sum(64.0 / (math.pi**6 * m**2 * n**2 * (m**2 / a**2 + n**2 / b**2))))
 
 
+@pytest.mark.slow
 def test_strip_follows_eq10():
     """Strip of width w drained on its long edges: 1/u^2 - 1/u0^2 = 2 t p0 / (eta w^2)."""
     w = 0.01
@@ -29,6 +30,7 @@ def test_strip_follows_eq10():
     assert np.max(np.abs(u / exact - 1)) < 1e-3
 
 
+@pytest.mark.slow
 def test_disc_follows_stefan():
     """Disc of radius R: du/dt = -2 u^3 p0 / (3 eta R^2), integrated in closed form."""
     R = 5e-3
@@ -49,6 +51,7 @@ def test_square_mean_psi():
     assert rectangle_mean_psi(1.0, 1.0) == pytest.approx(0.0351442, rel=3e-6)
 
 
+@pytest.mark.slow
 def test_block4_against_block1():
     """Smooth Block4 against Block1, all sides draining: the ratio of the times to the same
     separation is the ratio of the blocks' <psi> from the double sine series."""

@@ -1,10 +1,12 @@
 """Errors fall at the expected order: P1 <psi> as h^2, BDF2 time error as (steps)^-2."""
 
 import numpy as np
+import pytest
 
 from solver_cases import ETA, P0, U0, film_for, mean_psi_from_rate, run_film, scene
 
 
+@pytest.mark.slow
 def test_p1_mean_psi_converges_at_second_order():
     a, exact = 0.02, 0.0351442 * 0.02**2
     sizes = np.array([1.0, 0.5, 0.25])  # numerics.mesh_size: h is proportional to it
@@ -16,6 +18,7 @@ def test_p1_mean_psi_converges_at_second_order():
     assert abs(order - 2.0) < 0.2, (order, errors)
 
 
+@pytest.mark.slow
 def test_bdf2_time_error_is_second_order_in_the_step_count():
     """Strip on P2 (exact in space): global error of eq. (10) against the number of steps."""
     w = 0.01

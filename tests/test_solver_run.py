@@ -61,6 +61,7 @@ def serial(scene_file):
     return out
 
 
+@pytest.mark.slow
 def test_run_writes_the_design_outputs(serial):
     rows = _table(serial)
     for column in ("time_s", "separation_m", "contact_area_ratio", "fluid_pressure_pa",
@@ -84,6 +85,7 @@ def test_run_writes_the_design_outputs(serial):
     assert (serial / "pressure.bp").exists() or (serial / "pressure.xdmf").exists()
 
 
+@pytest.mark.slow
 def test_full_transient_agrees_with_the_reduced_method(scene_file, serial):
     """Second method: the resistance table + ODE (``numerics.method = reduced``)."""
     out = scene_file.parent / "reduced"

@@ -42,6 +42,7 @@ def _numbers(rows):
     return sorted(tuple(r[k] for k in keep) for r in rows)
 
 
+@pytest.mark.slow
 def test_cases_match_eq10_and_the_report_is_written(tmp_path):
     out = tmp_path / "out"
     r = run_cli("study", _study(tmp_path, "[1e-3, 1.0]"), "-o", out)
@@ -58,6 +59,7 @@ def test_cases_match_eq10_and_the_report_is_written(tmp_path):
     assert (out / "metric_final_separation_m_vs_fluid_viscosity.png").stat().st_size > 0
 
 
+@pytest.mark.slow
 def test_existing_results_need_resume(tmp_path):
     out = tmp_path / "out"
     assert run_cli("study", _study(tmp_path, "[1.0]"), "-o", out).returncode == 0
@@ -66,6 +68,7 @@ def test_existing_results_need_resume(tmp_path):
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+@pytest.mark.slow
 def test_stopped_study_resumes_to_the_uninterrupted_results(tmp_path, sig, uninterrupted):
     study = _study(tmp_path)
     stopped = tmp_path / "stopped"
@@ -162,6 +165,7 @@ def test_list_prints_the_case_ids_in_the_study_order(tmp_path, uninterrupted):
     assert picked.stdout.split() == [ids[0], ids[4]]
 
 
+@pytest.mark.slow
 def test_shards_in_two_processes_then_merge_give_the_serial_results(tmp_path, uninterrupted):
     study, out = _study(tmp_path), tmp_path / "shared"
     shards = [subprocess.Popen([sys.executable, "-m", "treadsim", "study", str(study),
@@ -183,6 +187,7 @@ def test_shards_in_two_processes_then_merge_give_the_serial_results(tmp_path, un
     assert (out / "report.md").read_text().count("| done |") == 6
 
 
+@pytest.mark.slow
 def test_merge_lists_the_missing_cases(tmp_path, uninterrupted):
     study, out = _study(tmp_path), tmp_path / "out"
     first, second = uninterrupted[0]["case_id"], uninterrupted[3]["case_id"]
@@ -222,6 +227,7 @@ def test_bad_selection_is_one_line_and_writes_nothing(tmp_path, args, words):
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_metric_added_later_is_filled_on_resume_without_solving(tmp_path):
     study = _study(tmp_path, "[1.0]")
     out = tmp_path / "out"

@@ -19,6 +19,7 @@ def cache(tmp_path, monkeypatch):
     monkeypatch.setenv("TREADSIM_CACHE", str(tmp_path / "cache"))
 
 
+@pytest.mark.slow
 def test_surface_writes_tables_plots_and_summary(tmp_path):
     out = tmp_path / "out"
     r = run_cli("surface", SCENES / "block1.toml", "-o", out)
@@ -40,6 +41,7 @@ def test_surface_writes_tables_plots_and_summary(tmp_path):
         assert summary[key] > 0
 
 
+@pytest.mark.slow
 def test_exponential_surface_has_pressure_but_no_area(tmp_path):
     scene = tmp_path / "s.toml"
     scene.write_text(BASE + 'model = "exponential"\nbeta = 0.4\nu0 = "2 um"\n')
@@ -73,6 +75,7 @@ def test_hurst_outside_unit_interval_exits_2(tmp_path):
     assert "surface.hurst" in r.stderr and not out.exists()
 
 
+@pytest.mark.slow
 def test_spectrum_file_gives_the_closures_of_the_same_self_affine_spectrum(tmp_path):
     from treadsim.physics.roughness import self_affine
     from treadsim.scene import load_scene

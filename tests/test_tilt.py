@@ -100,6 +100,7 @@ def _pivoted_slide(block, modulus_scale=1.0):
                      modulus_scale=modulus_scale).series
 
 
+@pytest.mark.slow
 def test_a_stiff_compliant_layer_tilts_as_the_rigid_block():
     """The Winkler layer's free tilt tends to the rigid block's as the layer stiffens (its
     deflection p0 h0 / E_eff from 2e-8 to 2e-10 m against a film of 8 um): the change falls
@@ -116,6 +117,7 @@ def test_a_stiff_compliant_layer_tilts_as_the_rigid_block():
     assert layers[2]["separation_m"][-1] == pytest.approx(mean_gap, rel=5e-3)
 
 
+@pytest.mark.slow
 def test_a_free_tilt_whose_pivot_separation_goes_below_zero_reports_its_milestones(tmp_path):
     """A machined 20 um rise under a free tilt: the plate tilts against the rise, so the
     separation at the pivot passes zero while the smallest gap stays open. The run ends, and

@@ -24,6 +24,7 @@ def _tilt_series(result):
 
 @pytest.mark.parametrize("fluid", [POWER_LAW, dict(POWER_LAW, model="herschel-bulkley",
                                                    yield_stress=30.0)])
+@pytest.mark.slow
 def test_a_free_compliant_layer_in_a_shear_thinning_film_waits_then_tilts(fluid):
     """The compliant strip waiting 1 s, then sliding 5 mm: level while it waits (a symmetric
     strip at rest has no moment: its tilt is the mesh's asymmetry, under 1 % of the sliding one), tilted leading edge down once the friction acts."""
@@ -38,6 +39,7 @@ def test_a_free_compliant_layer_in_a_shear_thinning_film_waits_then_tilts(fluid)
     assert resting and max(resting) < 0.01 * abs(tilt[-1]), (max(resting), tilt[-1])
 
 
+@pytest.mark.slow
 def test_a_free_rigid_strip_in_a_shear_thinning_film_waits_then_tilts():
     """The rigid smooth strip in force control, free about its centre: at rest it squeezes
     level; sliding, the friction's moment (6 mm below the plate) lowers its leading edge (at rest it drifts by the mesh's asymmetry, ~3 % of

@@ -75,6 +75,7 @@ def test_bonded_compression_matches_gent(disc, bonded):
     assert abs(modulus / gent - 1.0) < 0.03
 
 
+@pytest.mark.slow
 def test_bonded_tilt_and_shear_match_the_layer_estimates(disc, bonded):
     bonded.set_lower_motion(0.0)
     theta = 1e-4

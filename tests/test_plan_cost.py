@@ -20,10 +20,9 @@ from conftest import ROOT, SCENES, run_cli
 
 CASES = [("block1.toml", []),
          ("block1.toml", ["numerics.method=full"]),
-         pytest.param("grooves3.toml", ["numerics.mesh_size=2"], marks=pytest.mark.slow),
-         pytest.param("protocol_block1.toml", ["sliding.velocity=0", "effects.block=elastic",
-                                               "numerics.mesh_size=2", "time.end=10"],
-                      marks=pytest.mark.slow)]
+         ("grooves3.toml", ["numerics.mesh_size=2"]),
+         ("protocol_block1.toml", ["sliding.velocity=0", "effects.block=elastic",
+                                   "numerics.mesh_size=2", "time.end=10"])]
 
 
 def _cpu_seconds(args: list, env: dict) -> float:
@@ -37,6 +36,7 @@ def _cpu_seconds(args: list, env: dict) -> float:
 
 @pytest.mark.parametrize("scene,sets", CASES,
                          ids=["block1", "block1-full", "grooves3", "block1-elastic"])
+@pytest.mark.slow
 def test_plan_estimate_is_within_2x_of_the_runs_cpu_time(tmp_path, scene, sets):
     env = dict(os.environ, TREADSIM_MESH_CACHE=str(tmp_path / "meshes"), OMP_NUM_THREADS="1")
     given = [w for s in sets for w in ("--set", s)]

@@ -154,6 +154,7 @@ def test_a_long_case_does_not_hold_up_the_other_group(tmp_path):
                                            if p.name.startswith(".")) == []
 
 
+@pytest.mark.slow
 def test_list_prints_the_case_ids_in_the_study_order(tmp_path, uninterrupted):
     listed = run_cli("study", _study(tmp_path), "--list", "-o", tmp_path / "listed")
     assert listed.returncode == 0 and not (tmp_path / "listed").exists(), listed.stderr

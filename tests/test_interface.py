@@ -84,7 +84,7 @@ def arrival(series, u_target: float) -> float:
     return float(math.exp((1 - s) * math.log(t[i - 1]) + s * math.log(t[i])))
 
 
-@pytest.mark.parametrize("method", ["reduced", "full"])
+@pytest.mark.parametrize("method", ["reduced", pytest.param("full", marks=pytest.mark.slow)])
 def test_a_wetting_film_stops_at_the_van_der_waals_equilibrium(method):
     h_eq = (A_WET / (6 * math.pi * P0)) ** (1 / 3)
     scene = scene_from_dict(strip({"model": "van-der-waals", "hamaker_constant": A_WET},
@@ -165,6 +165,7 @@ def test_a_film_too_weak_to_matter_is_not_simulated():
 JFD = re.compile(r"\|\|J - Jfd\|\|_F/\|\|J\|\|_F = ([0-9.eE+-]+)")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sets", [
     ['numerics.method="full"'],
     ['block.tilt="free"'],

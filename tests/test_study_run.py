@@ -256,6 +256,7 @@ def test_a_study_from_python_with_an_override_of_its_base_matches_eq10(tmp_path)
     assert rows[0]["fluid.viscosity [Pa s]"] == 1.0
 
 
+@pytest.mark.slow
 def test_study_set_overrides_the_base_from_the_command_line(tmp_path):
     out = tmp_path / "out"
     r = run_cli("study", _study(tmp_path, "[1.0]"), "--set", "load.nominal_pressure=2e5",

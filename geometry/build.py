@@ -2,12 +2,14 @@
 
 A pad meshed here is written to the mesh cache (geometry/cache.py) as a dolfinx XDMF mesh, and
 every rank reads its share of that file, as on a cache hit: the run that meshes and the runs that
-hit get the same mesh. Without the cache (off, unwritable, or not seen by every rank) the gmsh
-model is distributed from rank 0 by ``dolfinx.io.gmsh.model_to_mesh``.
+hit get the same mesh. An entry that does not read back whole on some rank (truncated, emptied, changed) is
+one warning line and meshed again. Without the cache (off, unwritable, or not seen whole by
+every rank) the gmsh model is distributed from rank 0 by ``dolfinx.io.gmsh.model_to_mesh``.
 """
 
 from __future__ import annotations
 
+import logging
 import time
 from contextlib import contextmanager
 from pathlib import Path
@@ -47,20 +49,23 @@ def pad_session(g: Geometry, numerics: Numerics, comm=MPI.COMM_WORLD, keep_model
         if not _everywhere(comm, Path(given)):
             raise SceneError(FIELD, given, "is not a file on every rank")
     key = cache.mesh_key(g, numerics) if given is None else None
-    folder = cache.entry(key) if key is not None else None
-    hit = key is not None and _everywhere(comm, folder / cache.FACTS if folder else None)
+    files = (cache.XDMF, cache.H5, *([cache.MSH] if keep_model else []))
+    cached, damaged = _read_back(comm, key, files)
+    if damaged is not None and rank0:
+        logging.getLogger("treadsim").warning(f"mesh cache: {damaged}: meshing the pad again")
     with gmsh_session() if rank0 else _nothing():
         model, facts = None, None
         if rank0:
             try:
-                model, facts = _on_rank0(g, numerics, plan, plan_time, key, hit, keep_model)
+                model, facts = _on_rank0(g, numerics, plan, plan_time, key, cached, keep_model)
             except Exception as e:  # noqa: BLE001 - re-raised on every rank below
                 facts = e
         facts = comm.bcast(facts, root=0)
         if isinstance(facts, Exception):
             raise facts
         groups, depth, build_time, mesh_time, source, xdmf = facts
-        if xdmf is not None and source == "meshed" and not _everywhere(comm, Path(xdmf)):
+        if xdmf is not None and source == "meshed" and \
+                _read_back(comm, key, (cache.XDMF, cache.H5))[0] is None:
             xdmf = None  # a cache folder that is not shared by every rank's host
         start = time.perf_counter()
         if xdmf is not None:
@@ -85,22 +90,22 @@ def pad_session(g: Geometry, numerics: Numerics, comm=MPI.COMM_WORLD, keep_model
         yield pad, model
 
 
-def _on_rank0(g: Geometry, numerics: Numerics, plan, plan_time: float, key, hit: bool,
+def _on_rank0(g: Geometry, numerics: Numerics, plan, plan_time: float, key, facts,
               keep_model: bool):
     """``(Model or None, (groups, depth, build s, mesh s, source, XDMF path or None))``: the
     pad read from ``geometry.mesh_file`` (source ``file``; a .msh is opened into the gmsh
     session, an XDMF's groups come from its tags once read), taken from the mesh cache
-    (``cache``), or built, meshed and stored in the cache (``meshed``; the path is None when it
-    could not be stored, the gmsh model is then distributed)."""
+    (``cache``: ``facts``, the entry's, read back on every rank), or built, meshed and stored in
+    the cache (``meshed``; the path is None when it could not be stored, the gmsh model is then
+    distributed)."""
     start = time.perf_counter()
     if g.mesh_file is not None:
         if g.mesh_file.endswith(".xdmf"):
             return None, (None, None, plan_time, 0.0, "file", g.mesh_file)
         groups, depth = read_msh(g.mesh_file, plan)
         return None, (groups, depth, plan_time, time.perf_counter() - start, "file", None)
-    folder = cache.entry(key) if hit else None
-    facts = cache.facts(folder) if folder is not None else None
     if facts is not None:
+        folder = cache.entry(key)
         if keep_model:
             gmsh.open(str(folder / cache.MSH))
         return None, (facts["groups"], facts["depth"], plan_time, time.perf_counter() - start,
@@ -205,8 +210,20 @@ def _depths(path: str, plan, cells: dict, groups: dict) -> dict:
     return depth
 
 
+def _read_back(comm, key: str | None, files) -> tuple[dict | None, str | None]:
+    """The cache entry of ``key`` as every rank reads it back (``cache.read_back``; a rank may
+    see another cache folder, e.g. a node-local one): ``(this rank's facts, or None unless it
+    is whole on every rank; what is damaged on the first rank that found it so, or None)``.
+    Collective."""
+    facts, why = cache.read_back(key, files) if key is not None else (None, None)
+    views = comm.allgather((facts is not None, why)) if comm.size > 1 else [(facts is not None,
+                                                                                why)]
+    whole = all(ok for ok, _ in views)
+    return facts if whole else None, next((w for _, w in views if w is not None), None)
+
+
 def _everywhere(comm, path: Path | None) -> bool:
-    """Whether ``path`` is a file on every rank (a cache folder may be node-local)."""
+    """Whether ``path`` is a file on every rank."""
     return comm.allreduce(path is not None and Path(path).is_file(), op=MPI.LAND)
 
 

@@ -254,3 +254,99 @@ def test_summary_reports_the_linear_solver_and_the_override_gives_the_same_run(t
     tolerance = auto["scene"]["numerics"]["table_tolerance"]
     for key, t in auto["milestones"]["separation"].items():
         assert iterative["milestones"]["separation"][key] == pytest.approx(t, rel=tolerance)
+
+
+def _damage(entry, how: str) -> None:
+    """Damage a cache entry the way a full disk, a killed copy or a hand edit does."""
+    import json
+
+    if how == "truncated h5":
+        with open(entry / "pad.h5", "r+b") as fh:
+            fh.truncate(1000)
+    elif how == "empty h5":
+        (entry / "pad.h5").write_bytes(b"")
+    elif how == "garbled xdmf":
+        (entry / "pad.xdmf").write_text((entry / "pad.xdmf").read_text().replace("Topology",
+                                                                                 "Topolxgy"))
+    else:  # wrong tags in pad.json
+        facts = json.loads((entry / "pad.json").read_text())
+        facts["groups"]["rim"] += 1
+        (entry / "pad.json").write_text(json.dumps(facts))
+
+
+@pytest.mark.parametrize("how", ["truncated h5", "empty h5", "garbled xdmf",
+                                 "wrong tags in pad.json"])
+def test_a_damaged_cache_entry_is_meshed_again_with_one_warning(tmp_path, monkeypatch, how):
+    """A cache entry whose files are not those written is rebuilt (one warning line naming
+    the file) into a whole entry that the next run reads; the runs give the first's series."""
+    import json
+
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("TREADSIM_MESH_CACHE", str(cache))
+    first = run_cli("-q", "run", SCENES / "block4.toml", "-o", tmp_path / "a")
+    assert first.returncode == 0, first.stderr
+    entry, = _entries(cache)
+    _damage(entry, how)
+    again = run_cli("-q", "run", SCENES / "block4.toml", "-o", tmp_path / "b")
+    assert again.returncode == 0, again.stderr
+    lines = again.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"treadsim run: warning: mesh cache: {entry}/")
+    assert lines[0].endswith(": meshing the pad again")
+    third = run_cli("-q", "run", SCENES / "block4.toml", "-o", tmp_path / "c")
+    assert third.returncode == 0 and third.stderr == ""
+    sources = [json.loads((tmp_path / n / "summary.json").read_text())["mesh"]["source"]
+               for n in "bc"]
+    assert sources == ["meshed", "cache"]
+    assert _entries(cache) == [entry]
+    assert _series(tmp_path / "a") == _series(tmp_path / "b") == _series(tmp_path / "c")
+
+
+RANK_CACHE = """
+import os, sys
+rank = int(os.environ.get("PMI_RANK", os.environ.get("OMPI_COMM_WORLD_RANK", "0")))
+os.environ["TREADSIM_MESH_CACHE"] = sys.argv[1 + rank]
+from treadsim.cli import main
+raise SystemExit(main(sys.argv[3:]))
+"""
+"""``treadsim ARGS`` with rank r's mesh cache in argv[1 + r] (as node-local caches are)."""
+
+
+@pytest.mark.mpi
+def test_a_cache_entry_damaged_on_one_rank_is_meshed_again_on_both(tmp_path):
+    """Under ``mpiexec -n 2``: an entry damaged as both ranks see it is rebuilt; one damaged
+    only in rank 1's cache (rank 0's is whole) is one warning line and a run from the gmsh
+    model: no hang, the series of the run that meshed (to rounding: another partition)."""
+    import json
+    import shutil
+
+    from conftest import run_python
+
+    script = tmp_path / "rank_cache.py"
+    script.write_text(RANK_CACHE)
+    shared, other = tmp_path / "shared", tmp_path / "other"
+
+    def run(name, caches):
+        r = run_python(script, *caches, "-q", "run", SCENES / "block4.toml", "-o",
+                       tmp_path / name, ranks=2, timeout=300)
+        assert r.returncode == 0, r.stderr
+        return r.stderr.strip().splitlines(), json.loads(
+            (tmp_path / name / "summary.json").read_text())["mesh"]["source"]
+
+    assert run("a", (shared, shared)) == ([], "meshed")
+    entry, = _entries(shared)
+    shutil.copytree(shared, other)
+    _damage(entry, "truncated h5")
+    lines, source = run("b", (shared, shared))
+    assert source == "meshed" and lines == [
+        f"treadsim run: warning: mesh cache: {entry}/pad.h5 is not the file written: "
+        "meshing the pad again"]
+    _damage(other / entry.name, "empty h5")
+    lines, source = run("c", (shared, other))
+    assert source == "meshed" and lines == [
+        f"treadsim run: warning: mesh cache: {other / entry.name}/pad.h5 is not the file "
+        "written: meshing the pad again"]
+    assert _series(tmp_path / "a") == _series(tmp_path / "b")
+    rows = [list(csv.DictReader(open(tmp_path / n / "timeseries.csv"))) for n in "ac"]
+    assert len(rows[0]) == len(rows[1])  # c: the gmsh model distributed, another partition
+    for a, c in zip(*rows):
+        assert float(a["separation_m"]) == pytest.approx(float(c["separation_m"]), rel=1e-12)

@@ -217,3 +217,71 @@ def test_resume_refuses_other_ranks_a_changed_scene_and_new_petsc_options(tmp_pa
         f"treadsim run: error: --resume {out}: the scene file {scene} changed since the run "
         "started: restore it, or start a new run"]
     assert (out / "checkpoint").is_dir() and not (out / "summary.json").exists()
+
+
+def _damage(path, how: str) -> None:
+    """A checkpoint file truncated (BadZipFile) or replaced by one holding a pickled object
+    (ValueError with allow_pickle=False)."""
+    if how == "truncated":
+        with open(path, "r+b") as fh:
+            fh.truncate(path.stat().st_size // 2)
+    else:
+        np.savez(path, __tree__=np.array([{"state": 1}], dtype=object))
+
+
+@pytest.mark.parametrize("how, ranks", [
+    ("truncated", 1), ("pickled", 1),
+    pytest.param("truncated", 2, marks=[pytest.mark.mpi, pytest.mark.slow]),
+])
+def test_a_damaged_checkpoint_falls_back_to_the_one_before(scene, left_alone, tmp_path, how,
+                                                           ranks):
+    """The last two complete checkpoints are kept. When the last does not read back on some
+    rank (the last rank's file damaged), the resume goes on from the one before with one
+    warning line and gives the run left alone; when neither reads back it is one line, exit
+    2, and the checkpoints stay."""
+    import shutil
+
+    alone = left_alone("rigid", ranks)
+    out = tmp_path / "out"
+    proc = subprocess.Popen(_cmd("run", scene, "-o", out, ranks=ranks), cwd=ROOT, env=_env(),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while not _checkpoint_at(out, THIRD_OUTPUT["rigid"]) and proc.poll() is None and \
+            time.time() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGTERM)
+    _, err = proc.communicate(timeout=120)
+    assert not (out / "summary.json").exists(), err
+    kept = sorted(p.parent for p in out.glob("checkpoint/*/complete.json"))
+    assert len(kept) == 2
+    older = json.loads((kept[0] / "complete.json").read_text())["time_s"]
+    assert older == pytest.approx(THIRD_OUTPUT["rigid"], rel=1e-9)
+    neither = tmp_path / "neither"
+    shutil.copytree(out, neither)
+    _damage(kept[1] / f"rank-{ranks - 1}.npz", how)
+
+    r = run_cli("run", "--resume", out, ranks=ranks)
+    assert r.returncode == 0, r.stderr
+    error = "BadZipFile" if how == "truncated" else "ValueError"
+    lines = own_lines(r.stderr)
+    assert len(lines) == 1 and lines[0].startswith(
+        f"treadsim run: warning: --resume {out}: checkpoint {kept[1].name} rank {ranks - 1}: "
+        f"{error}: "), r.stderr
+    assert lines[0].endswith(f": resuming from the one before ({kept[0].name}, t = "
+                             f"{older:.6g} s)")
+    assert json.loads((out / "summary.json").read_text())["resumed"]["at_s"] == [older]
+    one, two = read_series(alone / "timeseries.csv"), read_series(out / "timeseries.csv")
+    rtol = 1e-12 if ranks == 1 else 1e-9
+    for key in one:
+        assert np.allclose(two[key], one[key], rtol=rtol, atol=0, equal_nan=True), key
+
+    for folder in kept:
+        _damage(neither / "checkpoint" / folder.name / f"rank-{ranks - 1}.npz", how)
+    r = run_cli("run", "--resume", neither, ranks=ranks)
+    assert r.returncode == 2
+    lines = own_lines(r.stderr)
+    assert len(lines) == 1 and lines[0].startswith(
+        f"treadsim run: error: --resume {neither}: no checkpoint reads back: "
+        f"{kept[1].name} rank {ranks - 1}: "), r.stderr
+    assert f"; {kept[0].name} rank {ranks - 1}: " in lines[0]
+    assert len(list(neither.glob("checkpoint/*/complete.json"))) == 2

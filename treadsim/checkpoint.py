@@ -6,8 +6,9 @@ attribute that is a dolfinx Function or Constant, or plain data: numbers, text, 
 and lists, tuples and ``History`` of them) and the writer's (the rows so far, the centre-line
 profiles, how many snapshots). It is written by every rank into ``DIR/checkpoint/NNNNNN/``
 (``rank-R.npz``: that rank's arrays and a JSON tree), made valid by rank 0's ``complete.json``
-(the scene, the ranks, the PETSc options) once every rank's file is in, and the older ones are
-then removed; a kill at any moment leaves the last complete one. The snapshots' fields are
+(the scene, the ranks, the PETSc options) once every rank's file is in; the one before it is
+kept, the older ones removed, so a kill at any moment leaves the last complete one, and a resume
+falls back to the one before when the last does not read back (one warning line). The snapshots' fields are
 kept once each, in ``DIR/checkpoint/snapshots/``, so that a resumed run writes its snapshot
 file whole again. ``rank-R.npz`` holds local arrays: it fits only the same number of ranks
 and the same mesh partition, which ``layout`` checks (the mesh's coordinates and each
@@ -22,9 +23,11 @@ from __future__ import annotations
 
 import hashlib
 import json
+import logging
 import os
 import shutil
 import time
+import zipfile
 from dataclasses import dataclass, fields
 from pathlib import Path
 
@@ -36,6 +39,8 @@ FOLDER = "checkpoint"
 COMPLETE = "complete.json"
 INTERVAL_S = 600.0
 """Wall time between two checkpoints when no output time comes, s."""
+UNREADABLE = (OSError, ValueError, KeyError, TypeError, EOFError, zipfile.BadZipFile)
+"""What reading a damaged checkpoint raises (truncated, emptied, replaced files)."""
 
 
 # --- plain data <-> a JSON tree and arrays ------------------------------------------------------
@@ -151,7 +156,11 @@ class Checkpointer:
         self.root = Path(outdir) / FOLDER
         self.comm, self.block, self.output = comm, block, output
         self.run = run
-        self.number = previous["number"] if previous else 0
+        numbers = [int(p.name) for p in self.root.glob("[0-9]*")] if comm.rank == 0 else None
+        numbers = comm.bcast(numbers, root=0) if comm.size > 1 else numbers
+        self.number = max([previous["number"] if previous else 0, *numbers])
+        self.kept = [self.root / f"{previous['number']:06d}"] if previous else []
+        """The last two complete checkpoints (a damaged newer one is left behind)."""
         self.wall_before = previous["wall_s"] if previous else 0.0
         self.resumed = [*previous["resumed_at_s"], previous["time_s"]] if previous else []
         self.started = self.last = time.perf_counter()
@@ -195,8 +204,9 @@ class Checkpointer:
             tmp = folder / f".{COMPLETE}.tmp"
             tmp.write_text(json.dumps(info, indent=1, default=str))
             os.replace(tmp, folder / COMPLETE)
+            self.kept = [*self.kept[-1:], folder]
             for old in self.root.glob("[0-9]*"):
-                if old != folder:
+                if old not in self.kept:
                     shutil.rmtree(old, ignore_errors=True)
         self.last = time.perf_counter()
 
@@ -218,8 +228,8 @@ def _save(path: Path, tree: dict, arrays: dict) -> None:
 
 # --- reading ------------------------------------------------------------------------------------
 
-def latest(outdir: Path) -> tuple[Path, dict]:
-    """The last complete checkpoint of a run folder: (its folder, its complete.json).
+def complete(outdir: Path) -> list[Path]:
+    """The complete checkpoints of a run folder, the last first.
 
     Raises:
         UserError: no folder, a finished run, or no complete checkpoint in it.
@@ -227,42 +237,60 @@ def latest(outdir: Path) -> tuple[Path, dict]:
     outdir = Path(outdir)
     if not outdir.is_dir():
         raise UserError(f"--resume {outdir}: no such folder")
-    found = sorted(p for p in (outdir / FOLDER).glob("[0-9]*") if (p / COMPLETE).is_file())
+    found = sorted((p for p in (outdir / FOLDER).glob("[0-9]*") if (p / COMPLETE).is_file()),
+                   reverse=True)
     if not found:
         what = "a finished run (summary.json)" if (outdir / "summary.json").is_file() else \
             "no checkpoint (a run writes one at each time.outputs time, every " \
             f"{INTERVAL_S:g} s and when stopped; the reduced method writes none)"
         raise UserError(f"--resume {outdir}: holds {what}: nothing to resume")
-    try:
-        return found[-1], json.loads((found[-1] / COMPLETE).read_text())
-    except (OSError, ValueError) as e:
-        raise UserError(f"--resume {outdir}: {found[-1] / COMPLETE} unreadable "
-                        f"({type(e).__name__})") from None
+    return found
 
 
 @dataclass
 class Resume:
-    """A checkpoint read back on one rank: its folder, complete.json, JSON tree and arrays."""
+    """A checkpoint read back on one rank: its folder, complete.json, JSON tree, arrays and
+    kept snapshots ((time s, this rank's field arrays), in order)."""
 
     folder: Path
     info: dict
     tree: dict
-    arrays: object
+    arrays: dict
+    snapshots: list
 
     @classmethod
     def read(cls, outdir: Path, comm) -> "Resume":
-        """This rank's part of the last complete checkpoint of ``outdir``.
+        """This rank's part of the last complete checkpoint of ``outdir`` that every rank
+        reads back whole; falling back to the one before is one warning line (rank 0).
 
         Raises:
-            UserError: none to resume, or written by another number of ranks.
+            UserError: none to resume, none that reads back, or written by another number of
+                ranks.
         """
-        folder, info = latest(outdir)
-        if info["ranks"] != comm.size:
-            raise UserError(f"--resume {outdir}: the checkpoint was written by "
-                            f"{info['ranks']} rank(s): resume it with mpiexec -n "
-                            f"{info['ranks']} (this is {comm.size})")
-        data = np.load(folder / f"rank-{comm.rank}.npz", allow_pickle=False)
-        return cls(folder, info, json.loads(str(data["__tree__"])), data)
+        damaged = []
+        for folder in complete(outdir):
+            try:
+                info = json.loads((folder / COMPLETE).read_text())
+                ranks = info["ranks"]
+            except UNREADABLE as e:
+                info, ranks, why = None, comm.size, f"{COMPLETE}: {type(e).__name__}: {e}"
+            if ranks != comm.size:
+                raise UserError(f"--resume {outdir}: the checkpoint was written by "
+                                f"{ranks} rank(s): resume it with mpiexec -n {ranks} (this is "
+                                f"{comm.size})")
+            if info is not None:
+                state, why = _read_rank(folder, info, comm.rank)
+            whys = comm.allgather(why) if comm.size > 1 else [why]
+            why = next((w for w in whys if w is not None), None)
+            if why is None:
+                if damaged and comm.rank == 0:
+                    logging.getLogger("treadsim").warning(
+                        f"--resume {outdir}: checkpoint {damaged[0]}: resuming from the one "
+                        f"before ({folder.name}, t = {info['time_s']:.6g} s)")
+                return state
+            damaged.append(f"{folder.name} {why}")
+        raise UserError(f"--resume {outdir}: no checkpoint reads back: "
+                        + "; ".join(damaged))
 
     def restore(self, block, stats):
         """Set the block model's state and the counters; returns the ``solvers.integrate.Loop``
@@ -285,15 +313,40 @@ class Resume:
         loop = {name: _decode(node, self.arrays) for name, node in self.tree["loop"].items()}
         return Loop(**loop)
 
-    def snapshots(self, rank: int) -> list[tuple[float, dict]]:
-        """The kept snapshots: (time s, field arrays of this rank), in order."""
-        out = []
-        for index in range(self.tree["output"]["snapshots"]):
-            data = np.load(self.folder.parent / "snapshots" / f"{index}-rank-{rank}.npz",
-                           allow_pickle=False)
-            out.append((float(data["__time__"]),
-                        {k: data[k] for k in data.files if k != "__time__"}))
-        return out
+
+def _read_rank(folder: Path, info: dict, rank: int) -> tuple[Resume | None, str | None]:
+    """``(this rank's part of the checkpoint in folder, None)``, or ``(None, why)`` when it
+    does not read back whole (its arrays, its tree, the snapshots it names)."""
+    try:
+        with np.load(folder / f"rank-{rank}.npz", allow_pickle=False) as data:
+            arrays = {k: data[k] for k in data.files}
+        tree = json.loads(str(arrays["__tree__"]))
+        missing = [k for k in ("layout", "loop", "stats", "block", "output") if k not in tree]
+        missing += [k for k in _array_keys(tree) if k not in arrays]
+        if missing:
+            raise KeyError(missing[0])
+        snapshots = []
+        for index in range(tree["output"]["snapshots"]):
+            name = f"{index}-rank-{rank}.npz"
+            with np.load(folder.parent / "snapshots" / name, allow_pickle=False) as data:
+                snapshots.append((float(data["__time__"]),
+                                  {k: data[k] for k in data.files if k != "__time__"}))
+    except UNREADABLE as e:
+        return None, f"rank {rank}: {type(e).__name__}: {e}"
+    return Resume(folder, info, tree, arrays, snapshots), None
+
+
+def _array_keys(node):
+    """The array keys a checkpoint's JSON tree refers to."""
+    if isinstance(node, dict):
+        if len(node) == 1 and next(iter(node)) in ("function", "constant", "array"):
+            yield next(iter(node.values()))
+        else:
+            for value in node.values():
+                yield from _array_keys(value)
+    elif isinstance(node, list):
+        for value in node:
+            yield from _array_keys(value)
 
 
 def same_scene(scene, stored: dict) -> bool:

@@ -183,7 +183,7 @@ def solve_problem(problem, outdir: Path | None, comm, petsc_args: list[str],
                                   resume.info if resume else None)
         if resume is not None:
             loop = resume.restore(block, stats)
-            output.restore(resume.tree["output"], resume.snapshots(comm.rank), resume.arrays)
+            output.restore(resume.tree["output"], resume.snapshots, resume.arrays)
         wall_setup = time.perf_counter() - wall0
 
         def on_step(level):

@@ -256,6 +256,45 @@ def test_item4_overwrite_replaces_the_whole_folder_or_nothing(tmp_path, strip_sc
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
+
+def _folder_bytes(folder) -> dict:
+    """Relative path -> content of every file under ``folder``."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def test_item4_overwrite_stopped_by_sigterm_leaves_the_old_results(tmp_path, strip_scene):
+    """The old results stay until the new run ends: a SIGTERM that stops it leaves the
+    folder as it was, and no partial folder."""
+    out = tmp_path / "out"
+    assert run_cli("run", strip_scene, "-o", out).returncode == 0
+    before = _folder_bytes(out)
+    proc = _start(tmp_path, "run", SCENES / "block4.toml", *FULL, "-o", out, "--overwrite")
+    partial = tmp_path / f".out.partial-{proc.pid}"
+    _wait_for(lambda: _line_count(partial / "timeseries.csv") >= 4, proc=proc)
+    rc, _, err = _stop(proc, signal.SIGTERM)
+    assert rc == 143 and err.strip().splitlines() == ["treadsim run: interrupted"]
+    assert _folder_bytes(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
+
+
+def test_item4_partial_folders_of_killed_runs_are_removed_by_the_next_run(tmp_path,
+                                                                           strip_scene):
+    """A run killed by SIGKILL leaves its ``.out.partial-PID``; the next run into ``out``
+    removes it, and keeps those of live processes."""
+    out = tmp_path / "out"
+    assert run_cli("run", strip_scene, "-o", out).returncode == 0
+    proc = _start(tmp_path, "run", SCENES / "block4.toml", *FULL, "-o", out, "--overwrite")
+    killed = tmp_path / f".out.partial-{proc.pid}"
+    _wait_for(lambda: _line_count(killed / "timeseries.csv") >= 2, proc=proc)
+    proc.kill()
+    proc.wait(timeout=60)
+    live = tmp_path / f".out.partial-{os.getpid()}"
+    live.mkdir()
+    again = run_cli("run", strip_scene, "-o", out, "--overwrite")
+    assert again.returncode == 0, again.stderr
+    assert not killed.exists() and live.is_dir()
+    assert json.loads((out / "summary.json").read_text())["status"] == "completed"
+
 @pytest.mark.slow
 def test_item4_resume_refuses_a_folder_of_another_study(tmp_path):
     mine, other = tmp_path / "mine.toml", tmp_path / "other.toml"

@@ -7,8 +7,10 @@ with one line instead of leaving the others in a barrier.
 
 The lock is ``DIR/.lock``, held (``flock``) by rank 0 for the whole run or study and removed
 at the end; a second process on the same folder is refused at once. ``run --overwrite`` writes
-into a hidden sibling ``.NAME.partial-PID`` and swaps it for ``DIR`` at the end, so ``DIR``
-never holds a new ``timeseries.csv`` beside an old ``summary.json``. The cases of one study
+into a hidden sibling ``.NAME.partial-PID`` and swaps it for ``DIR`` when the run ends with its
+summary, so ``DIR`` never holds a new ``timeseries.csv`` beside an old ``summary.json``, and a
+stopped run leaves it as it was. The siblings a killed run left are removed by the next run
+into ``DIR``. The cases of one study
 may instead be run by several processes at once (``shared_study_folder``: no lock) and
 assembled afterwards (``check_holds_study``).
 """
@@ -17,6 +19,7 @@ from __future__ import annotations
 
 import contextlib
 import fcntl
+import glob
 import json
 import os
 import shutil
@@ -115,8 +118,9 @@ def run_folder(outdir: Path, comm, overwrite: bool = False):
     """The folder a run writes into (collective); yields the path to hand to the run.
 
     ``outdir`` must be absent or empty unless ``overwrite``; then the run goes into a hidden
-    sibling that replaces ``outdir`` when the run ends with its rows written (completed,
-    failed or interrupted); after any other error ``outdir`` is left as it was.
+    sibling that replaces ``outdir`` when the run ends with its summary (completed, or failed
+    in the solver); stopped (SIGINT/SIGTERM) or after any other error, ``outdir`` is left as
+    it was and the sibling removed.
 
     Raises:
         UserError: ``outdir`` cannot be created, is locked by another process, or is not
@@ -126,6 +130,7 @@ def run_folder(outdir: Path, comm, overwrite: bool = False):
     state = {}
 
     def prepare():
+        _tidy(outdir)
         state["created"] = _make(outdir)
         state["lock"] = _lock(outdir)
         if _entries(outdir):
@@ -170,11 +175,36 @@ def resume_folder(outdir: Path, comm):
             state["lock"].release()
 
 
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # another user's
+        pass
+    return True
+
+
+def _tidy(outdir: Path) -> None:
+    """Remove the siblings ``.NAME.partial-PID`` and ``.NAME.old-PID`` of ``outdir`` that
+    ended processes left (SIGKILL); a set-aside ``old`` one with no ``outdir`` (killed between
+    the two renames of ``_finish_run``) is put back as ``outdir``."""
+    for p in outdir.parent.glob(f".{glob.escape(outdir.name)}.*-*"):
+        kind, _, pid = p.name[len(outdir.name) + 2:].partition("-")
+        if kind not in ("partial", "old") or not pid.isdigit() or _alive(int(pid)):
+            continue
+        if kind == "old" and not outdir.exists():
+            with contextlib.suppress(OSError):
+                os.rename(p, outdir)
+            continue
+        shutil.rmtree(p, ignore_errors=True)
+
+
 def _finish_run(outdir: Path, work: Path, state: dict, ok: bool) -> None:
     """Rank 0, at the end of a run: swap a partial folder in, tidy up, drop the lock."""
     try:
         if work != outdir:
-            if ok or (work / "timeseries.csv").is_file():
+            if ok or (work / "summary.json").is_file():
                 old = outdir.parent / f".{outdir.name}.old-{os.getpid()}"
                 os.rename(outdir, old)  # the lock file goes with it; it is still held
                 os.rename(work, outdir)

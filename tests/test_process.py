@@ -280,7 +280,8 @@ def test_item4_overwrite_stopped_by_sigterm_leaves_the_old_results(tmp_path, str
 def test_item4_partial_folders_of_killed_runs_are_removed_by_the_next_run(tmp_path,
                                                                            strip_scene):
     """A run killed by SIGKILL leaves its ``.out.partial-PID``; the next run into ``out``
-    removes it, and keeps those of live processes."""
+    removes it, keeps those of live processes, and puts back an ``.out.old-PID`` of an ended
+    one when ``out`` is gone (a kill during the swap)."""
     out = tmp_path / "out"
     assert run_cli("run", strip_scene, "-o", out).returncode == 0
     proc = _start(tmp_path, "run", SCENES / "block4.toml", *FULL, "-o", out, "--overwrite")
@@ -294,6 +295,12 @@ def test_item4_partial_folders_of_killed_runs_are_removed_by_the_next_run(tmp_pa
     assert again.returncode == 0, again.stderr
     assert not killed.exists() and live.is_dir()
     assert json.loads((out / "summary.json").read_text())["status"] == "completed"
+    # killed between the two renames of the swap: the old results set aside are put back
+    before = _folder_bytes(out)
+    out.rename(tmp_path / f".out.old-{proc.pid}")
+    refused = run_cli("run", strip_scene, "-o", out)
+    assert refused.returncode == 2 and "is not empty" in refused.stderr
+    assert _folder_bytes(out) == before
 
 @pytest.mark.slow
 def test_item4_resume_refuses_a_folder_of_another_study(tmp_path):

@@ -1,6 +1,7 @@
 """The process side of the command line, as a user meets it (issue 12): signals, MPI errors,
 locked and non-empty output folders, damaged study cases, exit codes, messages."""
 
+import contextlib
 import csv
 import json
 import os
@@ -153,6 +154,65 @@ def test_item1_interrupted_study_case_is_unfinished_and_resume_redoes_it(tmp_pat
     rc, stdout, err = _stop(resumed, signal.SIGTERM)
     assert rc == 143 and " done in " not in stdout  # the reduced case was not redone
 
+
+
+def _below(pids) -> dict:
+    """pid -> command line of every process below ``pids``."""
+    found, todo = {}, list(pids)
+    while todo:
+        pid = todo.pop()
+        try:
+            for task in os.listdir(f"/proc/{pid}/task"):
+                with open(f"/proc/{pid}/task/{task}/children") as fh:
+                    todo += [int(k) for k in fh.read().split()]
+            if pid not in pids:
+                with open(f"/proc/{pid}/cmdline", "rb") as fh:
+                    found[pid] = fh.read()
+        except OSError:
+            pass  # ended meanwhile
+    return found
+
+
+@pytest.mark.parametrize("ranks", [1, pytest.param(2, marks=pytest.mark.mpi)])
+def test_item1_ctrl_c_during_form_compilation_leaves_the_cases_unfinished(tmp_path,
+                                                                         monkeypatch, ranks):
+    """Ctrl-C while the JIT compiles a case's forms (an empty JIT cache), to every process of
+    each rank's group (the compiler too, as a terminal does): the study stops with one line,
+    no case is recorded failed, and --resume runs them all."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))  # ffcx's cache: empty
+    study = tmp_path / "study.toml"
+    study.write_text(STRIP.replace("mesh_size = 0.25", 'mesh_size = 0.25\nmethod = "full"')
+                     .replace("[1e-3, 1.0, 10.0]", "[1.0, 10.0]"))
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "treadsim", "study", study, "-o", out]
+    cmd = [mpiexec(), "-n", "2", *cmd] if ranks > 1 else cmd
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None:
+        pids = [proc.pid] if ranks == 1 else _ranks_of(proc.pid)
+        below = _below(pids) if len(pids) == ranks else {}
+        if any(b"libffcx_" in line for line in below.values()):  # the JIT's gcc, cc1, as
+            break
+        time.sleep(0.01)
+    assert proc.poll() is None, proc.communicate()[1]
+    def send(sig, targets):
+        for pid in targets:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, sig)
+
+    send(signal.SIGINT, [*pids, *below])
+    try:
+        _, err = proc.communicate(timeout=300)
+    except subprocess.TimeoutExpired:
+        send(signal.SIGKILL, [proc.pid, *pids, *below])
+        pytest.fail(f"no stop after SIGINT: {proc.communicate()[1][-2000:]}")
+    assert proc.returncode == 130 and own_lines(err) == ["treadsim study: interrupted"], err
+    statuses = [json.loads(p.read_text())["status"] for p in out.glob("cases/*/result.json")]
+    assert "failed" not in statuses
+    resumed = run_cli("study", study, "-o", out, "--resume", ranks=ranks)
+    assert resumed.returncode == 0, resumed.stderr
+    assert [r["status"] for r in _rows(out / "results.csv")] == ["done", "done"]
 
 # --- item 2: errors under mpiexec end every rank with one line --------------------------------
 

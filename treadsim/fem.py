@@ -10,10 +10,14 @@ try:
 except ImportError:  # Debian's python3-dolfinx, or a source build
     pass
 
+import functools  # noqa: E402
+
 import dolfinx  # noqa: E402
 import dolfinx.fem.petsc  # noqa: E402,F401
 from mpi4py import MPI  # noqa: E402
 from petsc4py import PETSc  # noqa: E402
+
+from .interrupt import deferred  # noqa: E402
 
 JIT_WAIT_SECONDS = 600
 """How long a process waits for a form that another process is compiling into the shared JIT
@@ -23,5 +27,18 @@ waiting rank then fails with "JIT compilation timed out". A user's dolfinx_jit_o
 still overrides it."""
 _value, _doc = dolfinx.jit.DOLFINX_DEFAULT_JIT_OPTIONS["timeout"]
 dolfinx.jit.DOLFINX_DEFAULT_JIT_OPTIONS["timeout"] = (max(_value, JIT_WAIT_SECONDS), _doc)
+
+
+def _deferring(jit):
+    """dolfinx's JIT with SIGINT/SIGTERM deferred (``treadsim.interrupt.deferred``): a Ctrl-C
+    during a form's compilation stops the run after it, instead of killing the compiler."""
+    @functools.wraps(jit)
+    def compile_deferring(*args, **kwargs):
+        with deferred():
+            return jit(*args, **kwargs)
+    return compile_deferring
+
+
+dolfinx.jit.ffcx_jit = _deferring(dolfinx.jit.ffcx_jit)
 
 __all__ = ["dolfinx", "MPI", "PETSc"]

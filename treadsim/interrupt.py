@@ -5,10 +5,14 @@ step control answers with a smaller step: that is why a plain ``KeyboardInterrup
 stop a transient run. Here the signal only sets a flag; the time loops call ``check`` once per
 step attempt, outside PETSc, and ``check`` raises ``Interrupted`` on every rank of the
 communicator as soon as any rank was signalled. A second signal ends the process at once.
+While a form compiles (``deferred``, around dolfinx's JIT: ``treadsim.fem``) the signals wait:
+the compiler that the JIT starts inherits them blocked, so a Ctrl-C to the process group does
+not kill it and fail the form (the run stops at its next check instead).
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import threading
@@ -48,6 +52,20 @@ def restore() -> None:
     was called."""
     if _installed:
         install()
+
+
+@contextlib.contextmanager
+def deferred():
+    """SIGINT and SIGTERM blocked in this thread, and in the processes it starts, until the
+    end (then delivered); a no-op unless ``install`` was called."""
+    if not _installed or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT, signal.SIGTERM})
+    try:
+        yield
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 def requested() -> int | None:

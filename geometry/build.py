@@ -2,9 +2,10 @@
 
 A pad meshed here is written to the mesh cache (geometry/cache.py) as a dolfinx XDMF mesh, and
 every rank reads its share of that file, as on a cache hit: the run that meshes and the runs that
-hit get the same mesh. An entry that does not read back whole on some rank (truncated, emptied, changed) is
-one warning line and meshed again. Without the cache (off, unwritable, or not seen whole by
-every rank) the gmsh model is distributed from rank 0 by ``dolfinx.io.gmsh.model_to_mesh``.
+hit get the same mesh. An entry that does not read back whole on some rank (truncated, emptied,
+changed) is one warning line and meshed again. Without the cache (off, unwritable, or not seen
+whole by every rank) the gmsh model is distributed from rank 0 by
+``dolfinx.io.gmsh.model_to_mesh``.
 """
 
 from __future__ import annotations

@@ -319,7 +319,8 @@ def test_item4_overwrite_replaces_the_whole_folder_or_nothing(tmp_path, strip_sc
 
 def _folder_bytes(folder) -> dict:
     """Relative path -> content of every file under ``folder``."""
-    return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+    return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*")
+            if p.is_file()}
 
 
 def test_item4_overwrite_stopped_by_sigterm_leaves_the_old_results(tmp_path, strip_scene):

@@ -7,10 +7,10 @@ and lists, tuples and ``History`` of them) and the writer's (the rows so far, th
 profiles, how many snapshots). It is written by every rank into ``DIR/checkpoint/NNNNNN/``
 (``rank-R.npz``: that rank's arrays and a JSON tree), made valid by rank 0's ``complete.json``
 (the scene, the ranks, the PETSc options) once every rank's file is in; the one before it is
-kept, the older ones removed, so a kill at any moment leaves the last complete one, and a resume
-falls back to the one before when the last does not read back (one warning line). The snapshots' fields are
-kept once each, in ``DIR/checkpoint/snapshots/``, so that a resumed run writes its snapshot
-file whole again. ``rank-R.npz`` holds local arrays: it fits only the same number of ranks
+kept, the older ones removed, so a kill at any moment leaves the last complete one, and a
+resume falls back to the one before when the last does not read back (one warning line). The
+snapshots' fields are kept once each, in ``DIR/checkpoint/snapshots/``, so that a resumed run
+writes its snapshot file whole again. ``rank-R.npz`` holds local arrays: it fits only the same number of ranks
 and the same mesh partition, which ``layout`` checks (the mesh's coordinates and each
 space's dof ownership).
 
@@ -159,8 +159,8 @@ class Checkpointer:
         numbers = [int(p.name) for p in self.root.glob("[0-9]*")] if comm.rank == 0 else None
         numbers = comm.bcast(numbers, root=0) if comm.size > 1 else numbers
         self.number = max([previous["number"] if previous else 0, *numbers])
+        # the last two complete checkpoints (a damaged newer one than the resumed is not)
         self.kept = [self.root / f"{previous['number']:06d}"] if previous else []
-        """The last two complete checkpoints (a damaged newer one is left behind)."""
         self.wall_before = previous["wall_s"] if previous else 0.0
         self.resumed = [*previous["resumed_at_s"], previous["time_s"]] if previous else []
         self.started = self.last = time.perf_counter()

@@ -155,7 +155,6 @@ def test_item1_interrupted_study_case_is_unfinished_and_resume_redoes_it(tmp_pat
     assert rc == 143 and " done in " not in stdout  # the reduced case was not redone
 
 
-
 def _below(pids) -> dict:
     """pid -> command line of every process below ``pids``."""
     found, todo = {}, list(pids)
@@ -196,6 +195,7 @@ def test_item1_ctrl_c_during_form_compilation_leaves_the_cases_unfinished(tmp_pa
             break
         time.sleep(0.01)
     assert proc.poll() is None, proc.communicate()[1]
+
     def send(sig, targets):
         for pid in targets:
             with contextlib.suppress(ProcessLookupError):
@@ -213,6 +213,7 @@ def test_item1_ctrl_c_during_form_compilation_leaves_the_cases_unfinished(tmp_pa
     resumed = run_cli("study", study, "-o", out, "--resume", ranks=ranks)
     assert resumed.returncode == 0, resumed.stderr
     assert [r["status"] for r in _rows(out / "results.csv")] == ["done", "done"]
+
 
 # --- item 2: errors under mpiexec end every rank with one line --------------------------------
 
@@ -316,7 +317,6 @@ def test_item4_overwrite_replaces_the_whole_folder_or_nothing(tmp_path, strip_sc
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
-
 def _folder_bytes(folder) -> dict:
     """Relative path -> content of every file under ``folder``."""
     return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*")
@@ -362,6 +362,7 @@ def test_item4_partial_folders_of_killed_runs_are_removed_by_the_next_run(tmp_pa
     refused = run_cli("run", strip_scene, "-o", out)
     assert refused.returncode == 2 and "is not empty" in refused.stderr
     assert _folder_bytes(out) == before
+
 
 @pytest.mark.slow
 def test_item4_resume_refuses_a_folder_of_another_study(tmp_path):

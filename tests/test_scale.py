@@ -290,7 +290,8 @@ def test_a_damaged_cache_entry_is_meshed_again_with_one_warning(tmp_path, monkey
     again = run_cli("-q", "run", SCENES / "block4.toml", "-o", tmp_path / "b")
     assert again.returncode == 0, again.stderr
     lines = again.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith(f"treadsim run: warning: mesh cache: {entry}/")
+    assert len(lines) == 1, again.stderr
+    assert lines[0].startswith(f"treadsim run: warning: mesh cache: {entry}/")
     assert lines[0].endswith(": meshing the pad again")
     third = run_cli("-q", "run", SCENES / "block4.toml", "-o", tmp_path / "c")
     assert third.returncode == 0 and third.stderr == ""

@@ -1,6 +1,7 @@
 """The process side of the command line, as a user meets it (issue 12): signals, MPI errors,
 locked and non-empty output folders, damaged study cases, exit codes, messages."""
 
+import contextlib
 import csv
 import json
 import os
@@ -154,6 +155,66 @@ def test_item1_interrupted_study_case_is_unfinished_and_resume_redoes_it(tmp_pat
     assert rc == 143 and " done in " not in stdout  # the reduced case was not redone
 
 
+def _below(pids) -> dict:
+    """pid -> command line of every process below ``pids``."""
+    found, todo = {}, list(pids)
+    while todo:
+        pid = todo.pop()
+        try:
+            for task in os.listdir(f"/proc/{pid}/task"):
+                with open(f"/proc/{pid}/task/{task}/children") as fh:
+                    todo += [int(k) for k in fh.read().split()]
+            if pid not in pids:
+                with open(f"/proc/{pid}/cmdline", "rb") as fh:
+                    found[pid] = fh.read()
+        except OSError:
+            pass  # ended meanwhile
+    return found
+
+
+@pytest.mark.parametrize("ranks", [1, pytest.param(2, marks=pytest.mark.mpi)])
+def test_item1_ctrl_c_during_form_compilation_leaves_the_cases_unfinished(tmp_path,
+                                                                         monkeypatch, ranks):
+    """Ctrl-C while the JIT compiles a case's forms (an empty JIT cache), to every process of
+    each rank's group (the compiler too, as a terminal does): the study stops with one line,
+    no case is recorded failed, and --resume runs them all."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))  # ffcx's cache: empty
+    study = tmp_path / "study.toml"
+    study.write_text(STRIP.replace("mesh_size = 0.25", 'mesh_size = 0.25\nmethod = "full"')
+                     .replace("[1e-3, 1.0, 10.0]", "[1.0, 10.0]"))
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "treadsim", "study", study, "-o", out]
+    cmd = [mpiexec(), "-n", "2", *cmd] if ranks > 1 else cmd
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=_env(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and proc.poll() is None:
+        pids = [proc.pid] if ranks == 1 else _ranks_of(proc.pid)
+        below = _below(pids) if len(pids) == ranks else {}
+        if any(b"libffcx_" in line for line in below.values()):  # the JIT's gcc, cc1, as
+            break
+        time.sleep(0.01)
+    assert proc.poll() is None, proc.communicate()[1]
+
+    def send(sig, targets):
+        for pid in targets:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(pid, sig)
+
+    send(signal.SIGINT, [*pids, *below])
+    try:
+        _, err = proc.communicate(timeout=300)
+    except subprocess.TimeoutExpired:
+        send(signal.SIGKILL, [proc.pid, *pids, *below])
+        pytest.fail(f"no stop after SIGINT: {proc.communicate()[1][-2000:]}")
+    assert proc.returncode == 130 and own_lines(err) == ["treadsim study: interrupted"], err
+    statuses = [json.loads(p.read_text())["status"] for p in out.glob("cases/*/result.json")]
+    assert "failed" not in statuses
+    resumed = run_cli("study", study, "-o", out, "--resume", ranks=ranks)
+    assert resumed.returncode == 0, resumed.stderr
+    assert [r["status"] for r in _rows(out / "results.csv")] == ["done", "done"]
+
+
 # --- item 2: errors under mpiexec end every rank with one line --------------------------------
 
 @pytest.mark.mpi
@@ -254,6 +315,53 @@ def test_item4_overwrite_replaces_the_whole_folder_or_nothing(tmp_path, strip_sc
     assert summary["status"] == "failed"
     assert float(rows[-1]["time_s"]) == summary["final"]["time_s"]  # one run's files
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
+
+
+def _folder_bytes(folder) -> dict:
+    """Relative path -> content of every file under ``folder``."""
+    return {str(p.relative_to(folder)): p.read_bytes() for p in folder.rglob("*")
+            if p.is_file()}
+
+
+def test_item4_overwrite_stopped_by_sigterm_leaves_the_old_results(tmp_path, strip_scene):
+    """The old results stay until the new run ends: a SIGTERM that stops it leaves the
+    folder as it was, and no partial folder."""
+    out = tmp_path / "out"
+    assert run_cli("run", strip_scene, "-o", out).returncode == 0
+    before = _folder_bytes(out)
+    proc = _start(tmp_path, "run", SCENES / "block4.toml", *FULL, "-o", out, "--overwrite")
+    partial = tmp_path / f".out.partial-{proc.pid}"
+    _wait_for(lambda: _line_count(partial / "timeseries.csv") >= 4, proc=proc)
+    rc, _, err = _stop(proc, signal.SIGTERM)
+    assert rc == 143 and err.strip().splitlines() == ["treadsim run: interrupted"]
+    assert _folder_bytes(out) == before
+    assert sorted(p.name for p in tmp_path.iterdir() if p.name.startswith(".")) == []
+
+
+def test_item4_partial_folders_of_killed_runs_are_removed_by_the_next_run(tmp_path,
+                                                                           strip_scene):
+    """A run killed by SIGKILL leaves its ``.out.partial-PID``; the next run into ``out``
+    removes it, keeps those of live processes, and puts back an ``.out.old-PID`` of an ended
+    one when ``out`` is gone (a kill during the swap)."""
+    out = tmp_path / "out"
+    assert run_cli("run", strip_scene, "-o", out).returncode == 0
+    proc = _start(tmp_path, "run", SCENES / "block4.toml", *FULL, "-o", out, "--overwrite")
+    killed = tmp_path / f".out.partial-{proc.pid}"
+    _wait_for(lambda: _line_count(killed / "timeseries.csv") >= 2, proc=proc)
+    proc.kill()
+    proc.wait(timeout=60)
+    live = tmp_path / f".out.partial-{os.getpid()}"
+    live.mkdir()
+    again = run_cli("run", strip_scene, "-o", out, "--overwrite")
+    assert again.returncode == 0, again.stderr
+    assert not killed.exists() and live.is_dir()
+    assert json.loads((out / "summary.json").read_text())["status"] == "completed"
+    # killed between the two renames of the swap: the old results set aside are put back
+    before = _folder_bytes(out)
+    out.rename(tmp_path / f".out.old-{proc.pid}")
+    refused = run_cli("run", strip_scene, "-o", out)
+    assert refused.returncode == 2 and "is not empty" in refused.stderr
+    assert _folder_bytes(out) == before
 
 
 @pytest.mark.slow

@@ -18,12 +18,10 @@ def __getattr__(name: str):
         from .scene import load_scene
 
         return load_scene
-    if name == "load_study":
-        from .study import load_study
+    import importlib
 
-        return load_study
+    if name == "load_study":  # the app's, through the package's facade
+        return importlib.import_module(".study", __name__).load_study
     if name in ("run", "study"):
-        import importlib
-
         return importlib.import_module(f".{name}", __name__)
     raise AttributeError(f"module 'treadsim' has no attribute {name!r}")

@@ -106,3 +106,26 @@ def test_a_step_that_cannot_be_taken_is_one_line_with_the_output_on_disk(tmp_pat
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["status"] == "failed" and summary["failure"] == message
     assert (tmp_path / "centre_line.png").exists() and (tmp_path / "separation.png").exists()
+
+
+@pytest.mark.slow
+def test_minimal_outputs_write_the_table_and_the_summary_only(tmp_path):
+    """``--outputs minimal`` (issue 23, item 19): a sliding compliant run writes
+    timeseries.csv and summary.json, no plot and no snapshot, and its numbers are the full
+    run's."""
+    from conftest import SCENES
+
+    sets = ["--set", "numerics.mesh_size=4", "--set", 'effects.block="compliant"', "--set",
+            'time.end="13 s"', "--set", 'time.outputs=["12 s"]']
+    full = run_cli("run", SCENES / "protocol_block4.toml", *sets, "-o", tmp_path / "full")
+    small = run_cli("run", SCENES / "protocol_block4.toml", *sets, "--outputs", "minimal",
+                    "-o", tmp_path / "small")
+    assert full.returncode == 0 and small.returncode == 0, small.stderr
+    assert {"friction.png", "fields.bp", "centre_line.png"} <= \
+        {p.name for p in (tmp_path / "full").iterdir()}
+    assert sorted(p.name for p in (tmp_path / "small").iterdir()) == ["summary.json",
+                                                                      "timeseries.csv"]
+    assert (tmp_path / "small" / "timeseries.csv").read_text() == \
+        (tmp_path / "full" / "timeseries.csv").read_text()
+    resumed = run_cli("run", "--resume", tmp_path / "small", "--outputs", "minimal")
+    assert resumed.returncode == 2 and "--outputs" in resumed.stderr

@@ -268,3 +268,14 @@ def test_study_set_overrides_the_base_from_the_command_line(tmp_path):
                   "-o", tmp_path / "bad")
     assert bad.returncode == 2 and "load.nominal_pressure" in bad.stderr
     assert len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_a_minimal_study_writes_each_case_s_table_and_summary_only(tmp_path):
+    import treadsim
+
+    rows = treadsim.study(treadsim.load_study(_study(tmp_path, "[1.0]")), tmp_path / "out",
+                          outputs="minimal")
+    assert [r["status"] for r in rows] == ["done"]
+    case = tmp_path / "out" / "cases" / rows[0]["case_id"]
+    assert sorted(p.name for p in case.iterdir()) == ["result.json", "summary.json",
+                                                      "timeseries.csv"]

@@ -70,6 +70,9 @@ def _parser() -> argparse.ArgumentParser:
                    "results/surface")
     r = _scene_command(sub, "run", "solve the squeeze-out of a scene", "results/run",
                        epilog=PETSC_HELP + " " + EXIT_CODES)
+    r.add_argument("--outputs", choices=("full", "minimal"), default="full",
+                   help="minimal: timeseries.csv and summary.json only, no plots and no field "
+                        "snapshots (default: full)")
     r.add_argument("--overwrite", action="store_true",
                    help="replace a non-empty output folder (at the end of the run; until then "
                         "the old results stay as they are)")
@@ -87,6 +90,9 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("study", help="study file (TOML)")
     st.add_argument("-o", "--output", default="results/study",
                     help="output folder (default: results/study)")
+    st.add_argument("--outputs", choices=("full", "minimal"), default="full",
+                    help="minimal: each case writes timeseries.csv and summary.json only, no "
+                         "plots and no field snapshots (big studies; default: full)")
     st.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="override a field of the study's base scene, e.g. "
                          "numerics.mesh_size=2 (the sweep's keys still apply over it)")
@@ -166,6 +172,7 @@ def _run(args, petsc_args: list[str]) -> None:
         if args.resume is not None:
             given = [name for name, on in (("SCENE", args.scene), ("--set", args.set),
                                            ("--overwrite", args.overwrite),
+                                           ("--outputs", args.outputs != "full"),
                                            ("-o", args.output != "results/run")) if on]
             if given:
                 raise UserError(f"--resume {args.resume}: goes on with the run stored there: "
@@ -185,7 +192,7 @@ def _run(args, petsc_args: list[str]) -> None:
                 summary = resume_command(work, petsc_args).summary
         else:
             with run_folder(Path(args.output), MPI.COMM_WORLD, args.overwrite) as work:
-                summary = run_command(scene, work, petsc_args, args.set).summary
+                summary = run_command(scene, work, petsc_args, args.set, args.outputs).summary
         wall = summary["wall_time_s"]
         _say(args.output, run_headline(summary), [
             f"wall time: set-up {wall['setup']:.3g} s, solve {wall['solve']:.3g} s, "
@@ -224,7 +231,7 @@ def _study(args, petsc_args: list[str]) -> None:
             merge_study(study, Path(args.output))
     else:
         _fem()
-        run_study(study, Path(args.output), args.resume, petsc_args, selection)
+        run_study(study, Path(args.output), args.resume, petsc_args, selection, args.outputs)
 
 
 def _rank() -> int:

@@ -38,12 +38,15 @@ class RunResult:
     outdir: Path | None
 
 
-def run_command(scene, outdir: Path, petsc_args: list[str], overrides=()) -> RunResult:
+def run_command(scene, outdir: Path, petsc_args: list[str], overrides=(),
+                outputs: str = "full") -> RunResult:
     """``treadsim run``: ``run_scene`` on every rank of COMM_WORLD, with a progress display
-    and checkpoints (``treadsim/checkpoint.py``) that name the scene file (``scene.source``)
-    and its ``--set`` ``overrides``."""
-    origin = {"scene_file": str(Path(scene.source).resolve()), "overrides": list(overrides)}
-    return run_scene(scene, outdir, MPI.COMM_WORLD, petsc_args, checkpoint=origin)
+    and checkpoints (``treadsim/checkpoint.py``) that name the scene file (``scene.source``),
+    its ``--set`` ``overrides`` and ``--outputs``."""
+    origin = {"scene_file": str(Path(scene.source).resolve()), "overrides": list(overrides),
+              "outputs": outputs}
+    return run_scene(scene, outdir, MPI.COMM_WORLD, petsc_args, checkpoint=origin,
+                     outputs=outputs)
 
 
 def resume_command(outdir: Path, petsc_args: list[str]) -> RunResult:
@@ -73,8 +76,9 @@ def resume_command(outdir: Path, petsc_args: list[str]) -> RunResult:
         raise UserError(f"--resume {outdir}: the scene file {info['scene_file']} changed "
                         "since the run started: restore it, or start a new run")
     origin = {k: info[k] for k in ("scene_file", "overrides")}
+    origin["outputs"] = info.get("outputs", "full")
     return run_scene(scene, outdir, comm, info["petsc_args"], checkpoint=origin,
-                     resume=state)
+                     resume=state, outputs=origin["outputs"])
 
 
 def run(scene, outdir: Path | None = None, *, comm=None, petsc_args: list[str] = (),
@@ -86,7 +90,8 @@ def run(scene, outdir: Path | None = None, *, comm=None, petsc_args: list[str] =
 
 
 def run_scene(scene, outdir: Path | None, comm, petsc_args: list[str], progress: bool = True,
-              checkpoint: dict | None = None, resume=None, **solve_options) -> RunResult:
+              checkpoint: dict | None = None, resume=None, outputs: str = "full",
+              **solve_options) -> RunResult:
     """Run ``scene`` on ``comm`` and write its output into ``outdir`` (None: nothing).
 
     The problem (``treadsim.problem.resolve``) picks the block model (rigid or compliant)
@@ -102,6 +107,8 @@ def run_scene(scene, outdir: Path | None, comm, petsc_args: list[str], progress:
             ``treadsim/checkpoint.py``) that load the scene again by this: ``scene_file``
             and ``overrides`` (``load_scene``'s arguments); None: none.
         resume: a ``treadsim.checkpoint.Resume`` of this scene's run to go on from.
+        outputs: ``full`` (every file of docs/outputs.md) or ``minimal`` (timeseries.csv and
+            summary.json only: no plot, no field snapshot; for big studies).
         solve_options: ``pad``, ``modulus_scale`` of ``solve_problem`` (tests).
 
     Raises:
@@ -124,7 +131,7 @@ def run_scene(scene, outdir: Path | None, comm, petsc_args: list[str], progress:
                          "solved by the reduced method only (so far): set effects.block = "
                          "'rigid' and numerics.method = 'auto'")
     result = solve_problem(problem, outdir, comm, petsc_args, progress, resume=resume,
-                           **solve_options)
+                           minimal=outputs == "minimal", **solve_options)
     # the block closed its PETSc objects; the rest of the run's (a homogenized level's cell
     # problems, a modulus solve) are freed here on every rank, also where a reference cycle
     # holds them, not at some later allocation of one rank while the others wait elsewhere
@@ -135,7 +142,8 @@ def run_scene(scene, outdir: Path | None, comm, petsc_args: list[str], progress:
 
 def solve_problem(problem, outdir: Path | None, comm, petsc_args: list[str],
                   progress: bool = True, *, pad=None, modulus_scale: float = 1.0,
-                  checkpoint: dict | None = None, resume=None) -> RunResult:
+                  checkpoint: dict | None = None, resume=None, minimal: bool = False
+                  ) -> RunResult:
     """Solve a resolved problem and write its output: the one run driver.
 
     Args:
@@ -150,6 +158,7 @@ def solve_problem(problem, outdir: Path | None, comm, petsc_args: list[str],
             ``scene_file``, ``overrides``, ``scene`` (the scene's ``to_dict`` as JSON data, to
             check the file against) and ``petsc_args``.
         resume: a ``treadsim.checkpoint.Resume`` to go on from.
+        minimal: write the time series and the summary only (no plots, no snapshots).
 
     Raises:
         StepFailure: after every accepted level was written, with summary.json (also when
@@ -175,7 +184,7 @@ def solve_problem(problem, outdir: Path | None, comm, petsc_args: list[str],
     with _closed_at_the_end(block):
         effects["block"] = _block_effect(scene, effects["block"], block)
         output = run_output.RunOutput(outdir, comm, block, scene.load.nominal_pressure,
-                                      (t0, t_end), scene.time.outputs, progress)
+                                      (t0, t_end), scene.time.outputs, progress, minimal)
         stats, status, failure = Stats(), "completed", None
         keeper, loop = None, None
         if checkpoint is not None and outdir is not None and not reduced:
@@ -192,7 +201,7 @@ def solve_problem(problem, outdir: Path | None, comm, petsc_args: list[str],
             output.add(level, block.row(level))
             if level.output:
                 output.snapshot(level.t, block.fields(level))
-                if keeper is not None:
+                if keeper is not None and output.snapshots:
                     keeper.snapshot(output.kept - 1, level.t, output.snapshot_arrays())
 
         try:

@@ -660,7 +660,8 @@ def schedule(costs: list[float], groups: int) -> list[list[int]]:
 
 # --- the driver -------------------------------------------------------------------------------
 
-def _run_case(study: Study, case: Case, outdir: Path, comm, petsc_args) -> None:
+def _run_case(study: Study, case: Case, outdir: Path, comm, petsc_args,
+              outputs: str = "full") -> None:
     """Run one case on ``comm`` into its private folder and publish it; a failure is
     recorded, not raised; an interrupted case leaves nothing."""
     from .run import run_scene
@@ -671,7 +672,8 @@ def _run_case(study: Study, case: Case, outdir: Path, comm, petsc_args) -> None:
                           if comm.rank == 0 else None, root=0))
     metrics = {m.column: None for m in study.metrics}
     try:
-        summary = run_scene(case.scene, work, comm, petsc_args, progress=False).summary
+        summary = run_scene(case.scene, work, comm, petsc_args, progress=False,
+                            outputs=outputs).summary
         series = read_timeseries(work / "timeseries.csv", case.scene.load.nominal_pressure)
         metrics = collect_metrics(study.metrics, summary, series)
         status, reason = "done", ""
@@ -688,13 +690,14 @@ def _run_case(study: Study, case: Case, outdir: Path, comm, petsc_args) -> None:
 
 
 def run_study(study: Study, outdir: Path, resume: bool, petsc_args=(),
-              selection: list[Case] | None = None) -> None:
+              selection: list[Case] | None = None, outputs: str = "full") -> None:
     """Run the unfinished cases of ``study`` (or of ``selection``, from ``select_cases``)
     into ``outdir`` over MPI.COMM_WORLD.
 
     The whole study locks the folder and rewrites results.csv and the report; a selection
     takes no lock (other processes may run other cases into the same folder at once) and
-    leaves results.csv to ``merge_study``.
+    leaves results.csv to ``merge_study``. ``outputs = "minimal"``: each case writes its
+    time series and summary only (``treadsim.run.run_scene``).
 
     Raises:
         UserError: the folder is locked, holds another study, or holds this one without
@@ -710,10 +713,10 @@ def run_study(study: Study, outdir: Path, resume: bool, petsc_args=(),
         raise SceneError("ranks_per_case", rpc, f"must divide the number of ranks ({world.size})")
     if selection is None:
         with study_folder(outdir, world, resume, study.path):
-            _run_cases(study, study.cases, outdir, world, petsc_args, True)
+            _run_cases(study, study.cases, outdir, world, petsc_args, True, outputs)
     else:
         with shared_study_folder(outdir, world, study.path):
-            _run_cases(study, selection, outdir, world, petsc_args, False)
+            _run_cases(study, selection, outdir, world, petsc_args, False, outputs)
 
 
 def _write_marker(study: Study, outdir: Path) -> None:
@@ -728,7 +731,7 @@ def _write_marker(study: Study, outdir: Path) -> None:
 
 
 def _run_cases(study: Study, cases: list[Case], outdir: Path, world, petsc_args,
-               whole: bool) -> None:
+               whole: bool, outputs: str = "full") -> None:
     """Run the unfinished ``cases``: rank 0 finds them, the ranks estimate their costs
     (``estimated_seconds``, shared out), every group takes its part of the longest-first
     ``schedule``. ``whole``: rewrite results.csv after each case and the report at the end."""
@@ -760,7 +763,7 @@ def _run_cases(study: Study, cases: list[Case], outdir: Path, world, petsc_args,
         for index in schedule(costs, groups)[number]:
             interrupt.check(group)
             case = todo[index]
-            _run_case(study, case, outdir, group, petsc_args)
+            _run_case(study, case, outdir, group, petsc_args, outputs)
             if leader:
                 status = json.loads((outdir / "cases" / case.case_id / "result.json").read_text())
                 log.info(f"[{index + 1}/{len(todo)}, group {number}] case "
@@ -809,13 +812,14 @@ def merge_study(study: Study, outdir: Path) -> list[tuple[Case, str]]:
     return missing
 
 
-def study(spec: Study, outdir: str | Path, resume: bool = False, petsc_args=()) -> list[dict]:
+def study(spec: Study, outdir: str | Path, resume: bool = False, petsc_args=(),
+          outputs: str = "full") -> list[dict]:
     """Run ``spec`` (``treadsim.load_study``) into ``outdir`` from Python, as ``treadsim study``
     does (over MPI.COMM_WORLD; ``resume`` finishes a stopped one), and return results.csv's
     rows: one dict per finished case, column -> value (numbers as floats, text as text, an
     empty cell as None)."""
     outdir = Path(outdir)
-    run_study(spec, outdir, resume, list(petsc_args))
+    run_study(spec, outdir, resume, list(petsc_args), outputs=outputs)
     with open(outdir / "results.csv", newline="") as fh:
         return [{k: (None if v == "" else _number_or_text(v)) for k, v in row.items()}
                 for row in csv.DictReader(fh)]

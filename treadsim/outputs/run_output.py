@@ -62,8 +62,11 @@ class RunOutput:
     """
 
     def __init__(self, outdir: Path | None, comm, block, nominal_pressure: float,
-                 time_span: tuple[float, float], outputs, progress: bool):
+                 time_span: tuple[float, float], outputs, progress: bool,
+                 minimal: bool = False):
         self.outdir, self.comm, self.p0 = outdir, comm, float(nominal_pressure)
+        self.minimal = minimal
+        """``--outputs minimal``: the table and the summary only."""
         self.rows: list[dict] = []
         self.columns = COLUMNS + tuple(block.columns)
         if outdir is not None:
@@ -73,13 +76,14 @@ class RunOutput:
             comm.barrier()
         self.table = TimeseriesTable(outdir / "timeseries.csv" if outdir else None, comm,
                                      self.columns)
+        drawn = outdir is not None and not minimal
         self.snapshots = Snapshots(outdir, block.snapshot_name, block.field_spaces()) \
-            if outdir else None
+            if drawn else None
         body = block.body_field_spaces()
         self.body_snapshots = Snapshots(outdir, BODY_SNAPSHOT, body) \
-            if outdir and body else None
+            if drawn and body else None
         t0, t_end = time_span
-        self.profile_block = block if block.profile and outdir else None
+        self.profile_block = block if block.profile and drawn else None
         if self.profile_block:
             self.line = block.centre_line()
             self.profile_times = sorted(set(np.geomspace(t0, t_end, PROFILE_TIMES).tolist())
@@ -184,6 +188,8 @@ class RunOutput:
         if self.outdir is None or self.comm.rank != 0:
             return
         (self.outdir / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        if self.minimal:
+            return
         run_plots(self.outdir, self.rows, has_area, summary.get("equilibrium"),
                   summary.get("sliding"))
         if self.profile_block:

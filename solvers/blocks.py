@@ -281,15 +281,16 @@ class FilmBlock:
     def body_field_spaces(self) -> dict:
         return {}
 
-    def film_fields(self, flow_factor, cavitating: bool) -> FilmFields:
+    def film_fields(self, flow_factor, cavitation) -> FilmFields:
         """The film's ``FilmFields`` from the block's gap ``self.gap`` (m), pressure
-        ``p0 P`` (Pa), ``flow_factor``, viscosity, time, regularization and, when
-        ``cavitating``, the fluid fraction ``self.Theta`` with the cells' streamwise size."""
+        ``p0 P`` (Pa), ``flow_factor``, viscosity, time, regularization and, with the
+        ``cavitation`` part (``cavitation.Cavitation``; None: a full film), its fluid fraction
+        with the cells' streamwise size."""
         return FilmFields(gap=self.gap, pressure=self.p0 * self.P, flow_factor=flow_factor,
                           viscosity=self.eta, time=self.t, regularization=self.regularization,
-                          fraction=self.Theta if cavitating else None,
-                          streamwise_size=streamwise_size(self.pad.mesh) if cavitating
-                          else None)
+                          fraction=None if cavitation is None else cavitation.theta,
+                          streamwise_size=None if cavitation is None
+                          else streamwise_size(self.pad.mesh))
 
     def setup_problem(self, forms, unknowns, pressure_space, name: str, options: dict,
                       scene_options: dict | None, command_line: list[str], reals=(),

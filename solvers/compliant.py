@@ -38,10 +38,10 @@ lies ``rho (x_p - x)/L_p`` lower than at the pivot ``x_p``, so the layer balance
 while sliding), as for the rigid block (``rigid.RigidFilm``).
 
 Mass-conserving cavitation (``cavitation_pressure`` given; JFO / Elrod-Adams, docs/sliding.md)
-adds the fluid fraction theta as in ``rigid.RigidFilm``: a P1 field in the same SNES, the film
-rows storing ``d(theta h)/dtau`` (lumped; its BDF history ``blocks.FRACTION_LEVELS``), the
-Couette flux carrying ``theta h`` (theta upwinded), one row ``min(pi, 1 - theta)`` per
-vertex, theta = 1 on the drains; the first solve (the initial data) is the full film.
+is the part ``cavitation.Cavitation``, as for ``rigid.RigidFilm``: the fluid fraction theta in
+the same SNES, the film rows storing ``d(theta h)/dtau``, the Couette flux carrying ``theta h``,
+one row ``min(pi, 1 - theta)`` per vertex; the first solve (the initial data) is the full
+film.
 
 Under sliding the Couette flux advects the layer's gap ``h(x)`` at ``U/2`` along +x (the layer
 follows its pressure, so p is advected with it). The film rows then carry the upwinding
@@ -55,6 +55,7 @@ one step and implements ``blocks.BlockModel``; the time loop is ``integrate``, t
 
 from __future__ import annotations
 
+import contextlib
 import math
 
 import numpy as np
@@ -64,16 +65,16 @@ from treadsim.fem import MPI, PETSc, dolfinx  # noqa: F401 - import order (tread
 import basix.ufl  # noqa: E402
 import ufl  # noqa: E402
 
-from treadsim.physics.film import (LUMPED, channel_depth,  # noqa: E402
-                                   complementarity, drag_stress, drain_condition, flux_terms,
-                                   normal_stress, sliding_speed, storage, transport)
+from treadsim.physics.film import (LUMPED, channel_depth, drag_stress,  # noqa: E402
+                                   flux_terms, normal_stress, sliding_speed, storage,
+                                   transport)
 from treadsim.physics.friction import friction  # noqa: E402
 from treadsim.physics.rheology import FlowLaw, Newtonian  # noqa: E402
 from treadsim.physics.shape import shape_height_ufl  # noqa: E402
 
-from .blocks import (CAVITATED, CAVITATION_MAX_IT, SLIDING_COLUMNS, SLOT_OPTIONS,  # noqa: E402
-                     FilmBlock, SolveResult, fraction_accept, fraction_rest, fraction_start,
-                     linear_choice, sliding_row)
+from .blocks import (CAVITATION_MAX_IT, SLIDING_COLUMNS, SLOT_OPTIONS,  # noqa: E402
+                     FilmBlock, SolveResult, linear_choice, sliding_row)
+from .cavitation import Cavitation  # noqa: E402
 from .compliant_modulus import effective_modulus  # noqa: E402
 
 COMPLIANT_DEFAULTS = {"snes_linesearch_type": "bt", "snes_max_it": 40}
@@ -209,8 +210,11 @@ class CompliantFilm(FilmBlock):
         self.law = law or Newtonian(float(viscosity))
         if not self.law.linear:
             self.regularization = dolfinx.fem.Constant(pad.mesh, PETSc.ScalarType(1.0))
-        self.cavitation_pressure = cavitation_pressure
         cavitating = cavitation_pressure is not None
+        self.cavitation = Cavitation(pad, cavitation_pressure, nominal_pressure) \
+            if cavitating else None
+        """The ``cavitation.Cavitation`` part (mass-conserving cavitation), None: a full film."""
+        cav = self.cavitation
         self.held = held_separation
         self.free_tilt = free_tilt
         self.wall = None
@@ -241,15 +245,8 @@ class CompliantFilm(FilmBlock):
                 mesh, basix.ufl.real_element(mesh.basix_cell(), ()))
             self.B = dolfinx.fem.Function(self.R_tilt, name="scaled_tilt_rise")
             spaces.append(self.R_tilt)
-        if cavitating:  # theta's own P1 space object: p's drain condition stays off it
-            self.V_theta = dolfinx.fem.functionspace(mesh, ("Lagrange", 1))
-            self.Theta = dolfinx.fem.Function(self.V_theta, name="theta")
-            self.Theta.x.array[:] = 1.0
-            # theta's BDF history: sum_k c_k theta_k and sum_k c_k theta_k u_k / u_s (k >= 1)
-            self.theta_rest = dolfinx.fem.Function(self.V_theta)
-            self.theta_u_rest = dolfinx.fem.Function(self.V_theta)
-            self._fraction_levels = fraction_start()
-            spaces.append(self.V_theta)
+        if cavitating:
+            spaces.append(cav.V)
         q, w, r, *extra_test = ufl.TestFunctions(ufl.MixedFunctionSpace(*spaces))
         tilt_test = extra_test[:1] if free_tilt is not None else []
         self._rise = 0.0  # rho of the last accepted level, m
@@ -276,16 +273,15 @@ class CompliantFilm(FilmBlock):
                       else shape_height_ufl(geometry, ufl.SpatialCoordinate(mesh)[0]))
         self.gap = u + self.shape + self.depth
         self.shape_volume = self.integral(self.shape * dxv) if geometry is not None else 0.0
-        fields = self.film_fields(phi, cavitating)
+        fields = self.film_fields(phi, cav)
         fluxes = [f(fields) for f in (fluxes or flux_terms())]
         self.slot = fields.slot
         inv_ab = 1.0 / self.block_area
         # film rows: [du/dtau + t div q] / (u_s A_blocks), lumped; with theta the stored
         # d(theta h)/dtau / u_s = a0 theta h / u_s + sum_k c_k theta_k h_k / u_s
-        fraction = self.Theta if cavitating else 1.0
+        fraction = cav.theta if cavitating else 1.0
         rate = (self.a0 * u / self.u_s + self.hist if not cavitating else
-                self.a0 * self.Theta * self.gap / self.u_s
-                + self.theta_rest * (self.shape + self.depth) / self.u_s + self.theta_u_rest)
+                cav.stored(self.gap, self.shape + self.depth, self.u_s, self.a0, 1.0))
         film = (storage(rate, q) + self.t / self.u_s * transport(fluxes, q)) * inv_ab * dxv
         self.sliding = sliding
         if sliding is not None:
@@ -332,18 +328,10 @@ class CompliantFilm(FilmBlock):
             force = (self.G + kappa_r / (1.0 + kappa_r) * self.u_held / self.u_s) * r * inv_ab \
                 * dxv
         if cavitating:
-            flooded = dolfinx.fem.Function(self.V_theta)  # 1 on the drains, else 0
-            flooded.x.array[drain_condition(pad, self.V_theta)[1]] = 1.0
-            flooded.x.scatter_forward()
-            self.p_cav = c(cavitation_pressure)
-            pair = complementarity(self.p0 * self.P, self.p_cav, self.p0, self.Theta)
-            rows = (1.0 - flooded) * pair + flooded * (1.0 - self.Theta)
             # weighted like the film rows (a0 + t), so that the SNES's norm test sees both
-            forms.append((self.a0 + self.t) * rows * extra_test[-1] * inv_ab * dxv)
-            unknowns.append(self.Theta)
-            self._fluid = dolfinx.fem.form(self.Theta * self.gap * dxv)
-            self._cavitated = dolfinx.fem.form(
-                ufl.conditional(ufl.lt(self.Theta, 1.0 - CAVITATED), 1.0, 0.0) * dxv)
+            forms.append(cav.rows(self.p0 * self.P, self.a0 + self.t, extra_test[-1], inv_ab))
+            unknowns.append(cav.theta)
+            cav.report(self.gap)
         options = COMPLIANT_DEFAULTS | (
             {"snes_max_it": CAVITATION_MAX_IT} if cavitating else {}) | (
             SLOT_OPTIONS if self.slot is not None else {})
@@ -438,14 +426,13 @@ class CompliantFilm(FilmBlock):
         self.G.x.array[:] = plate_stress / (self.p0 * (1.0 + kappa_r))
         if self.free_tilt is not None:  # from the last accepted rise
             self.B.x.array[:] = self._rise / u_scale
-        if self.cavitation_pressure is not None:
-            rest, gap_rest = fraction_rest(self._fraction_levels, t, a0, self.Theta.x.array,
-                                           -history / a0)
-            self.theta_rest.x.array[:] = rest
-            self.theta_u_rest.x.array[:] = gap_rest / u_scale
-            # the initial data (t = 0) are the full film: theta = 1
-            self.p_cav.value = -1e30 if t == 0.0 else self.cavitation_pressure
-        reason, iters, ksp_its, res = self.snes_solve()
+        full = contextlib.nullcontext()
+        if self.cavitation is not None:
+            self.cavitation.history(t, a0, -history / a0, u_scale)
+            if t == 0.0:  # the initial data are the full film: theta = 1
+                full = self.cavitation.full_film()
+        with full:
+            reason, iters, ksp_its, res = self.snes_solve()
         finite = self.comm.allreduce(bool(np.all(np.isfinite(self.W.x.array))
                                           and np.all(np.isfinite(self.P.x.array))),
                                      op=MPI.LAND)
@@ -508,8 +495,8 @@ class CompliantFilm(FilmBlock):
                 f"load.nominal_pressure against the contact law and load.initial_separation, "
                 f"allow more Newton iterations ('-- -snes_max_it 80'), or try "
                 f"'-- -snes_monitor'")
-        if self.cavitation_pressure is not None:
-            self._fraction_levels = fraction_start(t0, self.separation_nodes.copy())
+        if self.cavitation is not None:
+            self.cavitation.start(t0, self.separation_nodes.copy())
         self._v0 = self.fluid_volume()
         self.max_volume_balance_error, self.min_separation = 0.0, math.inf
         line = self.centre_line()
@@ -553,16 +540,13 @@ class CompliantFilm(FilmBlock):
         self._saved = (self.P.x.array.copy(), self.W.x.array.copy(), self.G.x.array.copy(),
                        self.plate_stress())
         self._rise = self.tilt_rise()
-        if self.cavitation_pressure is not None:
-            self._saved_theta = self.Theta.x.array.copy()
-            self._fraction_levels = fraction_accept(self._fraction_levels, self.t.value,
-                                                    self._saved_theta,
-                                                    self.separation_nodes.copy())
+        if self.cavitation is not None:
+            self.cavitation.accept(self.t.value, self.separation_nodes.copy())
 
     def restore(self) -> None:
         self.P.x.array[:], self.W.x.array[:], self.G.x.array[:] = self._saved[:3]
-        if self.cavitation_pressure is not None:
-            self.Theta.x.array[:] = self._saved_theta
+        if self.cavitation is not None:
+            self.cavitation.restore()
 
     def step_failure(self, why, t, u_n, result, min_step):
         from .integrate import StepFailure
@@ -603,8 +587,8 @@ class CompliantFilm(FilmBlock):
         values = self.P.x.array[: self.n_owned]
         low = self.comm.allreduce(float(np.min(values, initial=np.inf)), op=MPI.MIN)
         high = self.comm.allreduce(float(np.max(values, initial=-np.inf)), op=MPI.MAX)
-        cavitated = (0.0 if self.cavitation_pressure is None
-                     else self._integral_form(self._cavitated) / self.area)
+        cavitated = (0.0 if self.cavitation is None
+                     else self.cavitation.cavitated_area(self._integral_form) / self.area)
         return sliding_row(self.sliding, t, contact_load,
                            self.p0 * self._integral_form(self._pad_pressure),
                            self._integral_form(self._drag), (self.p0 * low, self.p0 * high),
@@ -612,11 +596,11 @@ class CompliantFilm(FilmBlock):
 
     def field_spaces(self) -> dict:
         return {"separation": self.Vu, "pressure": self.Vu} | (
-            {"theta": self.V_theta} if self.cavitation_pressure is not None else {})
+            {"theta": self.cavitation.V} if self.cavitation is not None else {})
 
     def fields(self, level) -> dict:
         return {"separation": self.u_field, "pressure": self.pressure_field()} | (
-            {"theta": self.Theta} if self.cavitation_pressure is not None else {})
+            {"theta": self.cavitation.theta} if self.cavitation is not None else {})
 
     def facts(self) -> dict:
         """The compliant run's numbers for summary.json: the volume balance, the smallest
@@ -686,8 +670,8 @@ class CompliantFilm(FilmBlock):
     def fluid_volume(self, u_nodes: np.ndarray | None = None) -> float:
         """Fluid in the film and the resolved channels, int theta (u + h_s + d) dA (lumped;
         with cavitation at the last solve), m^3."""
-        if self.cavitation_pressure is not None:
-            return self._integral_form(self._fluid)
+        if self.cavitation is not None:
+            return self.cavitation.fluid_volume(self._integral_form)
         u = self.separation_nodes if u_nodes is None else u_nodes
         local = float(np.dot(self.lumped_mass[: self.n_owned], u[: self.n_owned]))
         return self.comm.allreduce(local, op=MPI.SUM) + self.depth_volume + self.shape_volume

@@ -41,7 +41,7 @@ import ufl  # noqa: E402
 from treadsim.physics.film import drag_stress, sliding_speed  # noqa: E402
 from treadsim.physics.friction import friction  # noqa: E402
 
-from .blocks import SolveResult, fraction_start  # noqa: E402
+from .blocks import SolveResult  # noqa: E402
 from .compliant import CompliantFilm  # noqa: E402
 from .elastic import ElasticBlock  # noqa: E402
 
@@ -112,7 +112,7 @@ class ElasticFilm(CompliantFilm):
             # force, docs/sliding.md)
             self._contact_nodes = dolfinx.fem.Function(self.Vu)
             on = sliding_speed(self.t, 1.0, sliding[1])
-            fraction = self.Theta if cavitation_pressure is not None else 1.0
+            fraction = self.cavitation.theta if self.cavitation is not None else 1.0
             shear = friction(on * self.chi * self._contact_nodes,
                              drag_stress(self.law, self.speed, self.gap, self.p0 * self.P,
                                          fraction, self.slot), sliding[2])
@@ -178,8 +178,8 @@ class ElasticFilm(CompliantFilm):
 
             raise StepFailure(f"the film and the 3D block did not couple at t = {t0:.6g} s "
                               f"(reason {result.reason}): try '-- -snes_monitor'")
-        if self.cavitation_pressure is not None:  # theta's first level: the coupled gap
-            self._fraction_levels = fraction_start(t0, self.separation_nodes.copy())
+        if self.cavitation is not None:  # theta's first level: the coupled gap
+            self.cavitation.start(t0, self.separation_nodes.copy())
         self._v0 = self.fluid_volume()
         self._saved_correction = self.correction.x.array.copy()
         return self.separation_nodes.copy()
@@ -265,7 +265,7 @@ class ElasticFilm(CompliantFilm):
 
     def _film_unknowns(self) -> list:
         extra = ([self.B] if self.free_tilt is not None else []) + (
-            [self.Theta] if self.cavitation_pressure is not None else [])
+            [self.cavitation.theta] if self.cavitation is not None else [])
         return [self.P, self.W, self.G] + extra
 
     def save(self) -> None:

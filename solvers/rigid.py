@@ -22,10 +22,10 @@ then local, ``p_cont(u + h_s + rho (x_p - x)/L_p)`` per vertex of the blocks (lu
 the asperities under a lowered edge carry its moment.
 
 Mass-conserving cavitation (``cavitation_pressure`` given; JFO / Elrod-Adams, docs/sliding.md)
-adds the fluid fraction theta, a second P1 field in the same SNES: the film rows store
-``d(theta h)/dt`` (lumped, its nodal BDF history in ``blocks.FRACTION_LEVELS``), the Couette flux
-carries ``theta h`` (upwinded), and one row ``min(pi, 1 - theta)`` per vertex,
-``pi = (p - p_cav) / p0``, closes it (theta = 1 on the drains: they are flooded).
+is the part ``cavitation.Cavitation``: the fluid fraction theta, a second P1 field in the same
+SNES, the film rows storing ``d(theta h)/dt`` (lumped), the Couette flux carrying ``theta h``
+(upwinded), and one row ``min(pi, 1 - theta)`` per vertex; its first solve starts from the
+full film (``_cold_start``).
 
 Time is log time ``tau = ln t``; the caller gives the BDF weights of ``du/dtau`` for the step.
 Unknowns are scaled: ``P = p / p0`` (Lagrange P1/P2) and ``U = u / u_s`` (a real space, one
@@ -47,16 +47,16 @@ from treadsim.fem import MPI, PETSc, dolfinx  # noqa: F401 - import order (tread
 import basix.ufl  # noqa: E402
 import ufl  # noqa: E402
 
-from treadsim.physics.film import (LUMPED, channel_depth,  # noqa: E402
-                                   complementarity, drag_stress, drain_condition, flux_terms,
-                                   normal_stress, sliding_speed, storage, transport)
+from treadsim.physics.film import (LUMPED, channel_depth, drag_stress,  # noqa: E402
+                                   flux_terms, normal_stress, sliding_speed, storage,
+                                   transport)
 from treadsim.physics.friction import friction  # noqa: E402
 from treadsim.physics.rheology import FlowLaw, Newtonian  # noqa: E402
 from treadsim.physics.shape import shape_height_ufl  # noqa: E402
 
-from .blocks import (CAVITATED, CAVITATION_MAX_IT, SLIDING_COLUMNS, SLOT_OPTIONS,  # noqa: E402
-                     FilmBlock, SolveResult, fraction_accept, fraction_rest, fraction_start,
-                     linear_choice, sliding_row)
+from .blocks import (CAVITATION_MAX_IT, SLIDING_COLUMNS, SLOT_OPTIONS,  # noqa: E402
+                     FilmBlock, SolveResult, linear_choice, sliding_row)
+from .cavitation import Cavitation  # noqa: E402
 
 START_FRACTION = 0.9
 """theta of the cold start where the full film's p falls below p_cav."""
@@ -121,7 +121,8 @@ class RigidFilm(FilmBlock):
         self.R = dolfinx.fem.functionspace(mesh, basix.ufl.real_element(mesh.basix_cell(), ()))
         self.P = dolfinx.fem.Function(self.V, name="scaled_pressure")
         self.U = dolfinx.fem.Function(self.R, name="scaled_separation")
-        self.cavitation_pressure = cavitation_pressure
+        self.cavitation = None
+        """The ``cavitation.Cavitation`` part (mass-conserving cavitation), None: a full film."""
         spaces = [self.V, self.R]
         if free_tilt is not None:  # the tilt rise rho = u_s B: its own real space
             self.R_tilt = dolfinx.fem.functionspace(
@@ -133,15 +134,9 @@ class RigidFilm(FilmBlock):
         else:
             if degree != 1:
                 raise ValueError("mass-conserving cavitation pairs nodal p and theta: P1 only")
-            # theta's own P1 space object: p's drain condition must not reach its blocks
-            self.V_theta = dolfinx.fem.functionspace(mesh, ("Lagrange", 1))
-            self.Theta = dolfinx.fem.Function(self.V_theta, name="theta")
-            self.Theta.x.array[:] = 1.0
-            # theta's BDF history: sum_k c_k theta_k and sum_k c_k theta_k u_k / u_s (k >= 1)
-            self.theta_rest = dolfinx.fem.Function(self.V_theta)
-            self.theta_u_rest = dolfinx.fem.Function(self.V_theta)
+            cav = self.cavitation = Cavitation(pad, cavitation_pressure, nominal_pressure)
             q, w, r, *tilt_test = ufl.TestFunctions(
-                ufl.MixedFunctionSpace(self.V, self.V_theta, *spaces[1:]))
+                ufl.MixedFunctionSpace(self.V, cav.V, *spaces[1:]))
 
         self.depth = channel_depth(pad)
         c = lambda v=0.0: dolfinx.fem.Constant(mesh, PETSc.ScalarType(v))  # noqa: E731
@@ -174,7 +169,7 @@ class RigidFilm(FilmBlock):
         else:
             self.gap = u + self.shape + self.depth
         cavitating = cavitation_pressure is not None
-        fields = self.film_fields(phi, cavitating)
+        fields = self.film_fields(phi, self.cavitation)
         fluxes = [f(fields) for f in (fluxes or flux_terms())]
         self.slot = fields.slot
         inv_ab = 1.0 / self.block_area
@@ -188,23 +183,12 @@ class RigidFilm(FilmBlock):
         else:  # d(theta h)/dtau / (a0 u_s), lumped: theta h / u_s + h (sum_k c_k theta_k h_k)/u_s
             dxv = ufl.Measure("dx", domain=mesh, subdomain_data=pad.cell_tags,
                               metadata=LUMPED)
-            stored = (self.Theta * self.gap / self.u_s
-                      + self.h * (self.theta_rest * (self.shape + self.depth) / self.u_s
-                                  + self.theta_u_rest))
+            stored = cav.stored(self.gap, self.shape + self.depth, self.u_s, 1.0, self.h)
             film = storage(stored, q) * inv_ab * dxv + transported
-            self._flooded = dolfinx.fem.Function(self.V_theta)  # 1 on the drains, else 0
-            self._flooded.x.array[drain_condition(pad, self.V_theta)[1]] = 1.0
-            self._flooded.x.scatter_forward()
-            self.p_cav = c(cavitation_pressure)
-            pair = complementarity(self.p0 * self.P, self.p_cav, self.p0, self.Theta)
-            rows = (1.0 - self._flooded) * pair + self._flooded * (1.0 - self.Theta)
             # weighted like the film rows' transport (1 + t / a0), so that the SNES's norm
             # test sees both
-            self._complementarity = (1.0 + self.h * self.t) * rows * w * inv_ab * dxv
-            self._fluid = dolfinx.fem.form(self.Theta * self.gap * dxv)
-            self._cavitated = dolfinx.fem.form(
-                ufl.conditional(ufl.lt(self.Theta, 1.0 - CAVITATED), 1.0, 0.0) * dxv)
-            self._fraction_levels = fraction_start()
+            self._complementarity = cav.rows(self.p0 * self.P, 1.0 + self.h * self.t, w, inv_ab)
+            cav.report(self.gap)
         self.held = held_separation
         if free_tilt is not None:  # local contact: p_cont at each vertex of the blocks
             dx_contact = ufl.Measure("dx", domain=mesh, subdomain_data=pad.cell_tags,
@@ -227,9 +211,9 @@ class RigidFilm(FilmBlock):
             speed = sliding_speed(self.t, velocity, start)
             # drag on the substrate = the block's whole horizontal fluid force (docs/sliding.md)
             drag = drag_stress(self.law, speed, self.gap, self.p0 * self.P,
-                               self.Theta if cavitating else 1.0, fields.slot)
+                               cav.theta if cavitating else 1.0, fields.slot)
         forms = [film] + ([self._complementarity] if cavitating else []) + [force]
-        unknowns = [self.P] + ([self.Theta] if cavitating else []) + [self.U]
+        unknowns = [self.P] + ([cav.theta] if cavitating else []) + [self.U]
         if free_tilt is not None:
             # [int (x_p - x)(p + p_cont) dA - T F_x] / (F_N L_p), F_N = p0 A_blocks
             s_, arm = tilt_test[0], pivot - x
@@ -262,7 +246,6 @@ class RigidFilm(FilmBlock):
         if free_tilt is not None:
             self.columns = self.columns + TILT_COLUMNS
         self._saved = self.P.x.array.copy()
-        self._saved_theta = self.Theta.x.array.copy() if cavitating else None
         self._solved = False
 
     def _tilt_nodes(self, geometry) -> None:
@@ -272,8 +255,8 @@ class RigidFilm(FilmBlock):
 
         mesh = self.pad.mesh
         # theta's space when cavitating (the same vertices: its history uses these values)
-        V1 = self.V1 = getattr(self, "V_theta", None) or dolfinx.fem.functionspace(
-            mesh, ("Lagrange", 1))
+        V1 = self.V1 = (self.cavitation.V if self.cavitation is not None
+                        else dolfinx.fem.functionspace(mesh, ("Lagrange", 1)))
         fn = lambda name: dolfinx.fem.Function(V1, name=name)  # noqa: E731
         self.pc_local, self.dpc_local = fn("contact_pressure"), fn("contact_derivative")
         self.u_local_star = fn("local_separation")
@@ -390,8 +373,8 @@ class RigidFilm(FilmBlock):
             self.hist_tilt.value = history_rise * h / u_scale
             self.B.x.array[:] = guess_rise / u_scale
         extra = 0
-        if self.cavitation_pressure is not None:
-            self._theta_history(t, a0, history, u_scale)
+        if self.cavitation is not None:
+            self.cavitation.history(t, a0, self._nodal_gap(-np.asarray(history) / a0), u_scale)
             if not self._solved:
                 extra = self._cold_start()
         reason, iters, ksp_its, res = self.snes_solve()
@@ -407,37 +390,28 @@ class RigidFilm(FilmBlock):
         u, rise = self._parts(state)
         return u if self.free_tilt is None else u + rise * self._node_lean
 
-    def _theta_history(self, t: float, a0: float, history, u_scale: float) -> None:
-        """theta's BDF history for the step to ``t`` (s) (``blocks.FRACTION_LEVELS``; a single
-        solve starts from the current theta at ``u = -history / a0``)."""
-        rest, gap_rest = fraction_rest(self._fraction_levels, t, a0, self.Theta.x.array,
-                                       self._nodal_gap(-np.asarray(history) / a0))
-        self.theta_rest.x.array[:] = rest
-        self.theta_u_rest.x.array[:] = gap_rest / u_scale
-
     def _cold_start(self) -> int:
         """The first iterate of the first cavitating solve, as in tests/lubrication_1d.py:
         the full film (p_cav far below any pressure: theta = 1), its p clipped at p_cav and
         theta = START_FRACTION where it fell below. Returns its Newton iterations."""
-        self.p_cav.value = -1e30
-        _, iters, _, _ = self.snes_solve()
-        self.p_cav.value = self.cavitation_pressure
-        floor = self.cavitation_pressure / self.p0
+        cav = self.cavitation
+        with cav.full_film():
+            _, iters, _, _ = self.snes_solve()
+        floor = cav.cavitation_pressure / self.p0
         below = self.P.x.array < floor
         self.P.x.array[below] = floor
-        self.Theta.x.array[:] = np.where(below, START_FRACTION, 1.0)
+        cav.theta.x.array[:] = np.where(below, START_FRACTION, 1.0)
         return iters
 
     def initial_state(self, u0: float, t0: float, stats):
         """A uniform film u0 (m) needs no solve: the state is u0 (flooded, theta = 1), or
         ``[u0, 0]`` for a free tilt (level at t0)."""
         state = u0 if self.free_tilt is None else np.array([u0, 0.0])
-        if self.cavitation_pressure is not None:
-            self.Theta.x.array[:] = 1.0
+        if self.cavitation is not None:
             self.u_s.value, self.U.x.array[:] = u0, 1.0  # the film's volume at t0
             if self.free_tilt is not None:
                 self.B.x.array[:] = 0.0
-            self._fraction_levels = fraction_start(t0, self._nodal_gap(state))
+            self.cavitation.start(t0, self._nodal_gap(state))
         return state
 
     def solve_step(self, t, a0, history, u_n, prediction) -> SolveResult:
@@ -469,16 +443,13 @@ class RigidFilm(FilmBlock):
 
     def save(self) -> None:
         self._saved = self.P.x.array.copy()
-        if self.cavitation_pressure is not None:
-            self._saved_theta = self.Theta.x.array.copy()
-            self._fraction_levels = fraction_accept(self._fraction_levels, self.t.value,
-                                                    self._saved_theta,
-                                                    self._nodal_gap(self.state()))
+        if self.cavitation is not None:
+            self.cavitation.accept(self.t.value, self._nodal_gap(self.state()))
 
     def restore(self) -> None:
         self.P.x.array[:] = self._saved
-        if self.cavitation_pressure is not None:
-            self.Theta.x.array[:] = self._saved_theta
+        if self.cavitation is not None:
+            self.cavitation.restore()
 
     def step_failure(self, why, t, u_n, result, min_step):
         from .integrate import StepFailure
@@ -538,14 +509,14 @@ class RigidFilm(FilmBlock):
     def cavitated_area_ratio(self) -> float:
         """The pad's area where theta < 1 (lumped, vertex by vertex) over its area; 0 in the
         full film."""
-        if self.cavitation_pressure is None:
+        if self.cavitation is None:
             return 0.0
-        return self.integral_form(self._cavitated) / self.area
+        return self.cavitation.cavitated_area(self.integral_form) / self.area
 
     def field_spaces(self) -> dict:
         """The pressure; a sliding block adds its film gap ``gap`` = h (m)."""
         return ({"pressure": self.V} | ({"gap": self.V} if self.sliding is not None else {})
-                | ({"theta": self.V_theta} if self.cavitation_pressure is not None else {}))
+                | ({"theta": self.cavitation.V} if self.cavitation is not None else {}))
 
     def fields(self, level) -> dict:
         out = {"pressure": self.pressure_field()}
@@ -554,8 +525,8 @@ class RigidFilm(FilmBlock):
             gap.interpolate(dolfinx.fem.Expression(
                 self.gap, self.V.element.interpolation_points))
             out["gap"] = gap
-        if self.cavitation_pressure is not None:
-            out["theta"] = self.Theta
+        if self.cavitation is not None:
+            out["theta"] = self.cavitation.theta
         return out
 
     def facts(self) -> dict:
@@ -577,8 +548,8 @@ class RigidFilm(FilmBlock):
         """Fluid in the film and the resolved channels, int theta h dA (lumped with
         cavitation: the film rows' own storage, at the last solve or t0), m^3, for the state
         u or ``[u, rho]`` (m)."""
-        if self.cavitation_pressure is not None:
-            return self.integral_form(self._fluid)
+        if self.cavitation is not None:
+            return self.cavitation.fluid_volume(self.integral_form)
         u, rise = self._parts(state)
         tilted = rise * self.lean_volume if self.free_tilt is not None else 0.0
         return u * self.area + self.shape_volume + self.depth_volume + tilted

@@ -53,8 +53,8 @@ def crown(mesh_size):
     sc = strip_scene({"kind": "crown", "crown_radius": CROWN_RADIUS}, CROWN_GAP, 0.0,
                      mesh_size)
     row, film, its = steady(sc)
-    x = film.V_theta.tabulate_dof_coordinates()[:, 0]
-    return row["normal_force_n"] / WIDTH, rupture(x, film.Theta.x.array), its, row
+    x = film.cavitation.V.tabulate_dof_coordinates()[:, 0]
+    return row["normal_force_n"] / WIDTH, rupture(x, film.cavitation.theta.x.array), its, row
 
 
 @functools.lru_cache(maxsize=None)
@@ -144,8 +144,8 @@ def test_pocket_mass_conserving_load_and_cavity_match_the_1d_solver():
         sc = strip_scene({"kind": "tilt", "rise": rise}, u, 0.0, ms)
         row, film, its = steady(sc, cut_pocket)
         load = row["normal_force_n"] / WIDTH
-        x = film.V_theta.tabulate_dof_coordinates()[:, 0]
-        cavity = x[film.Theta.x.array < 1 - 1e-9]
+        x = film.cavitation.V.tabulate_dof_coordinates()[:, 0]
+        cavity = x[film.cavitation.theta.x.array < 1 - 1e-9]
         errors.append(abs(load / ref.load - 1))
         assert half > 5 * load > 0
         assert abs(cavity.min() - ref_cav.min()) <= ms * 1e-3

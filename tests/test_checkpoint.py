@@ -63,16 +63,45 @@ block = "compliant"
 time_tolerance = 1e-3
 """
 """A compliant layer (nodal u, p and the plate stress; centre-line profiles): ~180 steps."""
-THIRD_OUTPUT = {"rigid": 1e-2, "compliant": 1e-3}
+CAVITATING = """
+[geometry]
+kind = "rectangle"
+length = "10 mm"
+width = "10 mm"
+drained_sides = ["x-", "x+"]
+[geometry.shape]
+kind = "crown"
+crown_radius = "1 m"
+[effects]
+block = "rigid"
+cavitation = "mass-conserving"
+[fluid]
+viscosity = 0.1
+cavitation_pressure = 0.0
+[sliding]
+velocity = "10 mm/s"
+[load]
+nominal_pressure = "0.1 MPa"
+initial_separation = "20 um"
+[time]
+end = "2 s"
+outputs = [1e-3, 1e-2, 0.1, 0.5, 1.0]
+[numerics]
+mesh_size = 2
+"""
+"""A crowned block sliding with mass-conserving cavitation (the fluid fraction's part and its
+BDF history of theta h, solvers/cavitation.py): ~100 steps, a third of the pad cavitated."""
+THIRD_OUTPUT = {"rigid": 1e-2, "compliant": 1e-3, "cavitating": 0.1}
 
 
 @pytest.fixture(scope="module")
 def scenes(tmp_path_factory):
     """name -> scene file."""
     folder = tmp_path_factory.mktemp("scenes")
-    for name, text in (("rigid", SCENE), ("compliant", COMPLIANT)):
+    texts = {"rigid": SCENE, "compliant": COMPLIANT, "cavitating": CAVITATING}
+    for name, text in texts.items():
         (folder / f"{name}.toml").write_text(text)
-    return {name: folder / f"{name}.toml" for name in ("rigid", "compliant")}
+    return {name: folder / f"{name}.toml" for name in texts}
 
 
 @pytest.fixture(scope="module")
@@ -127,6 +156,7 @@ def _checkpoint_at(out, t: float) -> bool:
     ("rigid", 1, signal.SIGTERM),  # the checkpoint written as the run stops
     ("rigid", 1, signal.SIGKILL),  # no chance to write one: the third output's checkpoint
     ("compliant", 1, signal.SIGTERM),
+    ("cavitating", 1, signal.SIGTERM),
     pytest.param("rigid", 2, signal.SIGTERM, marks=pytest.mark.mpi),
 ])
 @pytest.mark.slow

@@ -98,22 +98,31 @@ def _decode(node: dict, arrays, current=None):
     return values if kind == "list" else tuple(values)
 
 
-def block_state(block, arrays: dict) -> dict:
-    """Every plain attribute of a block model (see the module docstring), as a JSON tree."""
+def block_state(block, arrays: dict, prefix: str = "block.") -> dict:
+    """Every plain attribute of a block model (see the module docstring), and those of its
+    parts (an attribute whose class says ``PART``, e.g. ``solvers.cavitation.Cavitation``),
+    as a JSON tree."""
     tree = {}
     for name, value in sorted(vars(block).items()):
+        if getattr(type(value), "PART", False):
+            tree[name] = {"part": block_state(value, arrays, f"{prefix}{name}.")}
+            continue
         try:
-            tree[name] = _encode(value, arrays, "block." + name)
+            tree[name] = _encode(value, arrays, prefix + name)
         except _NotPlain:
             continue
     return tree
 
 
 def restore_block(block, tree: dict, arrays) -> None:
-    """Set the attributes of ``block_state`` back; a Function or Constant the new block model
-    does not have yet is a scratch it makes when it needs one (e.g. ``_tmp``), and is left."""
+    """Set the attributes of ``block_state`` back (a part's into the part the new block model
+    has); a Function or Constant the new block model does not have yet is a scratch it makes
+    when it needs one (e.g. ``_tmp``), and is left."""
     for name, node in tree.items():
         current = getattr(block, name, None)
+        if "part" in node:
+            restore_block(current, node["part"], arrays)
+            continue
         if current is None and next(iter(node)) in ("function", "constant"):
             continue
         setattr(block, name, _decode(node, arrays, current))
@@ -126,7 +135,8 @@ def layout(block) -> str:
 
     digest = hashlib.sha256()
     spaces = {}
-    for value in vars(block).values():
+    parts = [v for v in vars(block).values() if getattr(type(v), "PART", False)]
+    for value in [*vars(block).values(), *(w for p in parts for w in vars(p).values())]:
         if isinstance(value, dolfinx.fem.Function):
             spaces.setdefault(id(value.function_space), value.function_space)
     for V in spaces.values():

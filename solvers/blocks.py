@@ -1,15 +1,17 @@
 """Block models: what a block over the film is, as the time loop and the run driver see it.
 
 A block model couples the film rows (``treadsim/physics/film.py``) with its own structure
-rows, and solves one time level at a time. Two exist: the rigid plate (``rigid.RigidFilm``:
-one separation u for the whole block, a force balance) and the Winkler layer
+rows, and solves one time level at a time. Three exist: the rigid plate (``rigid.RigidFilm``:
+one separation u for the whole block, a force balance), the Winkler layer
 (``compliant.CompliantFilm``: a nodal separation field, a layer balance per node and a plate
-stress). ``BlockModel`` is the protocol both implement: its ``SteppedState`` half is what the
-one time loop (``integrate.integrate``) uses, its ``Reported`` half what the run driver
+stress) and the 3D elastic body on it (``elastic_film.ElasticFilm``). Mass-conserving
+cavitation is a part each of them builds (``cavitation.Cavitation``). ``BlockModel`` is the
+protocol they implement: its ``SteppedState`` half is what the one time loop
+(``integrate.integrate``) uses, its ``Reported`` half what the run driver
 (``treadsim/run.py``) and the writer (``treadsim/outputs/run_output.py``) use. ``FilmBlock``
-holds what the two share (the drains, the SNES with its options, the consistent outflow).
+holds what they share (the drains, the SNES with its options, the consistent outflow).
 
-Where to add a block model (e.g. a 3D elastic body, issue 17): a class deriving from
+Where to add a block model: a class deriving from
 ``FilmBlock`` that builds its unknowns, writes its film rows from ``treadsim/physics/film.py``
 (``storage(dh/dtau, v) + t * transport(fluxes, v)``, the fluxes from ``flux_terms`` applied to
 the ``FilmFields`` of its gap and pressure) and adds its own rows (for a 3D body: the

@@ -30,8 +30,10 @@ def run_headline(summary: dict) -> list[str]:
            f"u = {final.get('separation_m', float('nan')):.3g} m, {_contact(final, measure)}")
     eq = summary.get("equilibrium")
     if eq:
-        second = (f"equilibrium: u = {eq['separation_m']:.3g} m, {_contact(eq, measure)}; "
-                  + end)
+        film = eq.get("disjoining_load_share")
+        carried = f", the disjoining film {film:.3g}" if film else ""
+        second = (f"equilibrium: u = {eq['separation_m']:.3g} m, {_contact(eq, measure)}"
+                  f"{carried}; " + end)
     else:
         second = "equilibrium: none (no contact law: the film thins without end); " + end
     status = summary.get("status", "completed")

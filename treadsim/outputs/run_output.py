@@ -365,8 +365,11 @@ def equilibrium(closures, p0: float) -> dict | None:
     area = closures.contact_area_ratio([u_eq])
     share = 1.0 if closures.interface is None else \
         float(closures.contact_pressure([u_eq])[0]) / p0
-    return {"separation_m": u_eq, "contact_area_ratio": None if area is None else float(area[0]),
-            "contact_load_share": share}
+    state = {"separation_m": u_eq, "contact_area_ratio": None if area is None else float(area[0]),
+             "contact_load_share": share}
+    if closures.interface is not None:  # the rest of the load: the disjoining film's
+        state["disjoining_load_share"] = 1.0 - share
+    return state
 
 
 def milestones(rows: list[dict], separations: list[float], has_area: bool,
@@ -386,8 +389,8 @@ def milestones(rows: list[dict], separations: list[float], has_area: bool,
                 for f in CONTACT_FRACTIONS}
 
     out = {"separation": sep, "contact_fraction_of_final": fractions_of(contact[-1])}
-    if equilibrium_state is not None:
-        key = "contact_area_ratio" if has_area else "contact_load_share"
+    key = "contact_area_ratio" if has_area else "contact_load_share"
+    if equilibrium_state is not None and equilibrium_state[key]:  # some contact to reach
         out["contact_fraction_of_equilibrium"] = fractions_of(equilibrium_state[key])
     return out
 

@@ -21,6 +21,7 @@ and is chosen in ``treadsim/run.py`` (``_block_model``) from the resolved ``effe
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass
 from typing import Protocol
@@ -89,12 +90,13 @@ block attribute: the accepted levels' nodal theta with their gap above ``h_s + d
 number or a nodal array), newest last, at most three, and the t0 level until it is accepted.
 A block model starts it at t0 (``fraction_start``), asks ``fraction_rest`` before each solve
 and ``fraction_accept``s each accepted level; the weights are the integrator's (those of the
-same accepted log times), checked against the step's ``a0``."""
+same accepted log times, each ``ln t`` of its level's time as the integrator keeps them, so
+equal to the bit), checked against the step's ``a0``."""
 
 
 def fraction_start(t0: float = 1.0, gap=None) -> tuple:
     """No level yet; the first one (accepted next) at ``t0`` (s) with ``gap`` (None: none)."""
-    return (History(), [], None if gap is None else (float(np.log(t0)), gap))
+    return (History(), [], None if gap is None else (math.log(t0), gap))
 
 
 def fraction_rest(levels: tuple, t: float, a0: float, theta: np.ndarray, gap_before) -> tuple:
@@ -105,7 +107,7 @@ def fraction_rest(levels: tuple, t: float, a0: float, theta: np.ndarray, gap_bef
     if not stored:
         c, stored = [a0, -a0], [(theta.copy(), gap_before)]
     else:
-        c, _ = bdf_coefficients(times, np.log(t) - times.tau[-1])
+        c, _ = bdf_coefficients(times, math.log(t) - times.tau[-1])
         if not np.isclose(c[0], a0, rtol=1e-9):
             raise RuntimeError(f"theta's BDF weight {c[0]:g} is not the step's {a0:g}")
     newest_first = stored[::-1]
@@ -116,7 +118,7 @@ def fraction_rest(levels: tuple, t: float, a0: float, theta: np.ndarray, gap_bef
 def fraction_accept(levels: tuple, t: float, theta: np.ndarray, gap) -> tuple:
     """The levels with an accepted one at ``t`` (s) added (the pending t0 level first)."""
     times, stored, pending = levels
-    tau, gap = pending or (float(np.log(t)), gap)
+    tau, gap = pending or (math.log(t), gap)
     times.push(tau, 0.0)
     return (times, (stored + [(theta.copy(), gap)])[-3:], None)
 

@@ -115,8 +115,11 @@ def integrate(block, u0: float, t0: float, t_end: float, outputs: list[float],
             interrupt.check(comm)
         target = targets[0]
         h = min(h, control.step_cap(math.exp(tau)))
-        h_try, hit = step_towards(tau, h, math.log(target))
-        t_new = target if hit else math.exp(tau + h_try)
+        h_step, hit = step_towards(tau, h, math.log(target))
+        t_new = target if hit else math.exp(tau + h_step)
+        # the step between the times solved at: every stored log time is ln t of its time,
+        # as a block model's own histories keep it (blocks.FRACTION_LEVELS)
+        h_try = math.log(t_new) - tau
         c, _ = bdf_coefficients(hist, h_try)
         u_n = hist.u[-1]
         res = block.solve_step(t_new, c[0], bdf_rest(c, hist.u), u_n, predict(hist, h_try))
@@ -138,13 +141,13 @@ def integrate(block, u0: float, t0: float, t_end: float, outputs: list[float],
         if why is not None:
             block.restore()
             stats.step_log.append((t_new, h_try, why))
-            if h_try <= control.min_step:
+            if h_step <= control.min_step:
                 raise block.step_failure(why, math.exp(tau), u_n, res, control.min_step)
             h = max(h_new, control.min_step)
             continue
         rate = block.drain_outflow_rate()
         out_new = (t_new * rate - bdf_rest(c, outflow.u)) / c[0]
-        tau = math.log(target) if hit else tau + h_try
+        tau = math.log(t_new)
         hist.push(tau, u_new)
         outflow.push(tau, out_new)
         block.save()

@@ -184,3 +184,33 @@ def test_a_sliding_run_with_cavitation_reaches_the_steady_crown_and_reports_its_
     print(f"crown run: volume balance {np.max(np.abs(total / total[0] - 1)):.1e}, "
           f"{int(after.sum())} sliding steps, Newton iterations per step: mean "
           f"{np.mean(its):.2f}, max {int(np.max(its))}, first {its[:5].tolist()}")
+
+
+def test_a_cavitating_free_tilt_whose_edge_meets_the_substrate_ends_in_one_line_with_its_volume(
+        tmp_path):
+    """Block1's 20 um tilted pad, free to tilt about a pivot 5 mm before its centre, on a
+    smooth substrate: the plate rocks onto its x- edge within 0.07 s, the steps shrink to
+    dt/t = 1e-9 and the run stops with exit code 3 and one line. The stored theta levels
+    keep the integrator's own log times at every step size (before, a step below ~1e-7
+    raised "theta's BDF weight ... is not the step's" at row 81), so the film's fluid
+    ``int theta h`` plus the drains' outflow stays the initial volume to 1e-10."""
+    import csv
+
+    from conftest import run_cli
+
+    out = tmp_path / "run"
+    r = run_cli("-q", "run", "studies/scenes/block1_tilted_sliding.toml", "-o", out,
+                "--set", "numerics.mesh_size=4", "--set", "time.end=40",
+                "--set", "time.outputs=[]", "--set", 'block.tilt="free"',
+                "--set", 'block.pivot_offset="-5 mm"')
+    assert r.returncode == 3, r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert "the block reaches the substrate" in r.stderr
+    rows = list(csv.DictReader(open(out / "timeseries.csv")))
+    total = np.array([float(row["fluid_volume_m3"]) + float(row["drain_outflow_m3"])
+                      for row in rows])
+    assert np.max(np.abs(total / total[0] - 1)) < 1e-10
+    assert max(float(row["cavitated_area_ratio"]) for row in rows) > 0.05
+    assert float(rows[-1]["smallest_gap_m"]) < 1e-12
+    steps = np.diff(np.log([float(row["time_s"]) for row in rows]))
+    assert steps[-1] < 1e-7

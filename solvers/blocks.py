@@ -329,7 +329,8 @@ class FilmBlock:
 
     def close(self) -> None:
         """Destroy the SNES, its matrix and vectors and the film's own vectors and index sets
-        (collective: a MUMPS factor)."""
+        (collective: a MUMPS factor); remove its options (reinstated after a failed solve)."""
+        self._options.release(self.comm)
         p = self.problem
         for obj in (p.solver, p.A, p.b, p.x, p.P_mat, self._film_vec,
                     *getattr(self, "_splits", ())):
@@ -388,14 +389,19 @@ class FilmBlock:
 
     def _snes_once(self) -> tuple[int, int, int, float]:
         snes = self.problem.solver
+        reset = False
         try:
             self.problem.solve()
             reason = snes.getConvergedReason()
         except PETSc.Error:  # a failed factorization (the next solve factors afresh), or
             reason = -100      # a Krylov solve that did not converge
-            if self.linear_solver == "direct":  # (PCReset of a field split after a failed
-                snes.getKSP().getPC().reset()   # solve crashes in PETSc 3.25's VecDestroy)
-        self._options.release(self.comm)
+            reset = self.linear_solver == "direct"  # (PCReset of a field split after a
+            if reset:                                # failed solve crashes in PETSc 3.25's
+                snes.getKSP().getPC().reset()        # VecDestroy)
+        if reset:  # the next solve's new factor reads its options (mat_mumps_icntl_14) from
+            self._options.reinstate()  # the database: without them a factorization that
+        else:                          # needs them failed on every later solve
+            self._options.release(self.comm)
         norm = float(snes.getFunctionNorm())
         if reason == PETSc.SNES.ConvergedReason.CONVERGED_SNORM_RELATIVE and stalled(snes, norm):
             reason = PETSc.SNES.ConvergedReason.DIVERGED_LINE_SEARCH

@@ -138,3 +138,69 @@ def test_newton_converges_near_yield():
     assert stats.rejected_solve == 0
     assert levels[-1].u == pytest.approx(H_STALL, rel=1e-3)
     assert H_STALL < levels[-1].u < 1.02 * H_STALL
+
+
+@pytest.mark.parametrize("mesh_size", [2.0, 1.5])
+def test_a_bingham_strip_from_block1s_scene_takes_its_first_step_and_stalls_as_the_sand_heap(
+        mesh_size):
+    """Block1's scene cut to 12 x 200 mm (drained all round, smooth), in a Bingham paste of
+    10 Pa s and 300 Pa: at t0 = 1 us the film rows' pressure terms are ~1e-10 of the force
+    row's entries in their columns, and MUMPS's threshold pivoting ran out of workspace
+    (SNES reason -100 down to dt/t = 1e-9, at these two mesh sizes). Now the first step is
+    taken, the fluid carries p0 in every row, and the film stalls at the sand heap
+    ``p = G_y d(x)`` of the rectangle: ``h_stall = 2 tau_y <d> / p0``,
+    ``<d> = a/4 - a^2/(12 b)``, to the P1 mesh's 1.5 %."""
+    from pathlib import Path
+
+    from treadsim.fem import MPI
+    from treadsim.run import run_scene
+    from treadsim.scene import load_scene
+
+    a, b, p0, tau_y = 12e-3, 200e-3, 0.16e6, 300.0
+    sc = load_scene(Path(__file__).parents[1] / "studies/scenes/block1.toml", [
+        'geometry.length="12 mm"', 'geometry.width="200 mm"', 'surface={model="smooth"}',
+        'fluid={model="herschel-bulkley", consistency=10.0, flow_index=1.0, '
+        'yield_stress=300.0}', "time.outputs=[]", "time.milestones=[]",
+        f"numerics.mesh_size={mesh_size}"])
+    s = run_scene(sc, None, MPI.COMM_WORLD, [], progress=False).series
+    assert s["time_s"][1] == pytest.approx(1e-6 * math.exp(1e-2), rel=1e-12)
+    assert s["fluid_pressure_pa"] == pytest.approx(np.full(len(s["time_s"]), p0), rel=1e-9)
+    assert np.all(np.diff(s["separation_m"]) < 0)
+    stall = 2 * tau_y * (a / 4 - a**2 / (12 * b)) / p0
+    assert s["separation_m"][-1] == pytest.approx(stall, rel=0.015)
+
+
+def test_after_a_failed_factorization_the_continuation_solves_with_the_blocks_options():
+    """The same cut of Block1's scene (Persson contact, the default mesh) with MUMPS's own
+    column permutation (ICNTL(6) = 7, the default before): the first solve from rest, at the
+    scene's gradient floor, overflows MUMPS's workspace; the continuation from the gradient
+    scale converges only if the factor made afresh after PCReset reads the block's options
+    (mat_mumps_icntl_14 = 1000) again. Before, they had been released after the failed
+    solve: every later solve of the block ran on PETSc's defaults and failed too (reason
+    -100). The step's fluid then carries p0 less the contact's share, to 1e-9."""
+    from pathlib import Path
+
+    from treadsim.fem import MPI
+    from treadsim.geometry import build_pad
+    from treadsim.problem import resolve
+    from treadsim.run import _block_model
+    from treadsim.scene import load_scene
+    from treadsim.solvers.integrate import Stats
+
+    sc = load_scene(Path(__file__).parents[1] / "studies/scenes/block1.toml", [
+        'geometry.length="12 mm"', 'geometry.width="200 mm"',
+        'fluid={model="herschel-bulkley", consistency=10.0, flow_index=1.0, '
+        'yield_stress=300.0}', "numerics.petsc_options={mat_mumps_icntl_6=7}"])
+    problem = resolve(sc)
+    s = problem.scene
+    pad = build_pad(s.geometry, s.numerics, MPI.COMM_WORLD)
+    film = _block_model(s, problem.closures, problem.effects, pad, [], 1.0)
+    u0, t0, a0 = s.load.initial_separation, s.time.start, 100.0
+    film.initial_state(u0, t0, Stats())
+    film.save()
+    result = film.solve(t0 * math.exp(1 / a0), a0, -a0 * u0, u_scale=u0, u_guess=u0)
+    assert result.converged, result
+    contact = float(problem.closures.contact_pressure(np.array([film.separation]))[0])
+    assert film.mean_block_pressure() + contact == pytest.approx(s.load.nominal_pressure,
+                                                                 rel=1e-9)
+    film.close()

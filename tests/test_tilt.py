@@ -148,3 +148,29 @@ def test_a_free_tilt_whose_pivot_separation_goes_below_zero_reports_its_mileston
             s = (level - u[i - 1]) / (u[i] - u[i - 1])
         expected = math.exp((1 - s) * math.log(t[i - 1]) + s * math.log(t[i]))
         assert summary["milestones"]["separation"][key] == pytest.approx(expected, rel=1e-12)
+
+
+def test_a_free_tilt_of_a_viscous_film_takes_its_first_step_at_the_default_start():
+    """Block1's scene cut to 12 x 200 mm, smooth, in a 14 Pa s oil, free to tilt about its
+    centre: at the default start (1 us) the film rows' pressure terms are ~1e-10 of the
+    force and moment rows' entries in their columns, and MUMPS's threshold pivoting ran out
+    of workspace ("no time step possible at t = 1e-06 s", SNES reason -100; it ran from
+    time.start = 1e-5). Now it squeezes level as the closed form
+    ``u = (u0^-2 + 2 p0 t / (12 eta <psi>))^(-1/2)`` to the default mesh's 0.6 %."""
+    from pathlib import Path
+
+    from treadsim.physics.drainage import mean_psi_rectangle
+    from treadsim.scene import load_scene
+
+    eta, p0, u0 = 14.0, 0.16e6, 100e-6
+    sc = load_scene(Path(__file__).parents[1] / "studies/scenes/block1.toml", [
+        'geometry.length="12 mm"', 'geometry.width="200 mm"', 'surface={model="smooth"}',
+        f"fluid.viscosity={eta}", 'block.tilt="free"', "time.end=100", "time.outputs=[]",
+        "time.milestones=[]"])
+    s = run_scene(sc, None, MPI.COMM_WORLD, [], progress=False).series
+    t, u = s["time_s"], s["separation_m"]
+    assert t[1] == pytest.approx(1e-6 * np.exp(1e-2), rel=1e-12)
+    closed = (u0**-2 + 2 * p0 * t / (12 * eta * mean_psi_rectangle(12e-3, 200e-3))) ** -0.5
+    assert np.max(np.abs(u / closed - 1)) < 6e-3
+    assert u[-1] < 0.1 * u0
+    assert np.max(np.abs(s["tilt_rad"] * 12e-3 / u)) < 1e-3

@@ -28,6 +28,7 @@ from typing import Protocol
 
 import numpy as np
 
+from treadsim import interrupt
 from treadsim.fem import MPI, PETSc, dolfinx  # noqa: F401 - import order (treadsim.fem)
 
 from dolfinx.fem.petsc import NonlinearProblem, assemble_residual, assign  # noqa: E402
@@ -338,6 +339,8 @@ class FilmBlock:
                 obj.destroy()
 
     def _residual(self, snes, x, b):
+        if signum := interrupt.signalled(self.comm):  # end the solve here, on every rank
+            raise interrupt.Interrupted(signum)  # at once (_snes_once raises it outside PETSc)
         dolfinx.la.petsc._ghost_update(x, PETSc.InsertMode.INSERT, PETSc.ScatterMode.FORWARD)
         assign(x, self.unknowns)
         self._update_closures()
@@ -402,6 +405,8 @@ class FilmBlock:
             self._options.reinstate()  # the database: without them a factorization that
         else:                          # needs them failed on every later solve
             self._options.release(self.comm)
+        if signum := interrupt.signalled(self.comm):  # its residual ended the solve: raise
+            raise interrupt.Interrupted(signum)       # it here, outside PETSc
         norm = float(snes.getFunctionNorm())
         if reason == PETSc.SNES.ConvergedReason.CONVERGED_SNORM_RELATIVE and stalled(snes, norm):
             reason = PETSc.SNES.ConvergedReason.DIVERGED_LINE_SEARCH

@@ -10,7 +10,9 @@ decision is made from numbers that are the same on every rank, so ``mpiexec -n N
 same steps as a serial run. The drain outflow is integrated with the same BDF weights as u, so
 the discrete volume balance holds to solver precision. Before every step attempt, outside any
 PETSc callback, ``treadsim.interrupt.check`` raises ``Interrupted`` when the run was signalled
-(every accepted level was handed to ``on_step`` before). Nothing here writes files.
+(every accepted level was handed to ``on_step`` before); a solve signalled mid-way ends at its
+next residual and raises it too, the block restored to the last level. Nothing here writes
+files.
 """
 
 from __future__ import annotations
@@ -80,7 +82,8 @@ def integrate(block, u0: float, t0: float, t_end: float, outputs: list[float],
 
     Raises:
         StepFailure: when a step fails at ``control.min_step``.
-        Interrupted: on SIGINT/SIGTERM (``treadsim.interrupt``), between steps.
+        Interrupted: on SIGINT/SIGTERM (``treadsim.interrupt``), between steps or within a
+            solve.
     """
     stats = stats or Stats()
     comm = block.comm
@@ -122,7 +125,14 @@ def integrate(block, u0: float, t0: float, t_end: float, outputs: list[float],
         h_try = math.log(t_new) - tau
         c, _ = bdf_coefficients(hist, h_try)
         u_n = hist.u[-1]
-        res = block.solve_step(t_new, c[0], bdf_rest(c, hist.u), u_n, predict(hist, h_try))
+        try:
+            res = block.solve_step(t_new, c[0], bdf_rest(c, hist.u), u_n,
+                                   predict(hist, h_try))
+        except interrupt.Interrupted:  # signalled during the solve: as between two steps
+            block.restore()
+            if checkpoint is not None:
+                checkpoint(loop, stats)
+            raise
         stats.snes_iterations += res.snes_iterations
         stats.ksp_iterations += res.ksp_iterations
         why = None

@@ -91,6 +91,45 @@ def test_interrupt_stops_a_full_run_after_the_rows_so_far(tmp_path, monkeypatch)
     assert not (tmp_path / "summary.json").exists()
 
 
+def test_a_signal_within_a_newton_solve_ends_it_at_its_next_residual(tmp_path, monkeypatch):
+    """A SIGTERM inside a solve (here at the 11th residual evaluation, the first of a
+    step's Newton iterations) ends the solve there, not at its end or at the next step (a
+    long solve, grid2 from 1 nm, went on for minutes after the signal): ``Interrupted`` with
+    exit code 143 and no residual after the signalled one; the rows so far are written and
+    their volume balance (film plus drain outflow) holds to 1e-9."""
+    from treadsim import interrupt
+    from treadsim.fem import MPI
+    from treadsim.run import run_scene
+    from treadsim.solvers.blocks import FilmBlock
+
+    real, calls = FilmBlock._residual, {"n": 0}
+
+    def signalled(self, *args):
+        calls["n"] += 1
+        if calls["n"] == 11:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return real(self, *args)
+
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    monkeypatch.setattr(FilmBlock, "_residual", signalled)
+    interrupt.install()
+    try:
+        with pytest.raises(interrupt.Interrupted) as info:
+            run_scene(_scene(), tmp_path, MPI.COMM_WORLD, [], progress=False)
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+        interrupt._requested = None  # the flag of the signal this test sent
+    assert info.value.exit_code == 143
+    assert calls["n"] == 11
+    with open(tmp_path / "timeseries.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert 2 <= len(rows) < 11
+    total = np.array([float(r["fluid_volume_m3"]) + float(r["drain_outflow_m3"]) for r in rows])
+    assert np.max(np.abs(total / total[0] - 1)) < 1e-9
+    assert not (tmp_path / "summary.json").exists()
+
+
 def test_misspelt_petsc_option_is_named_and_global_options_reach_petsc(tmp_path):
     """``-snes_rtoll`` (misspelt) is reported on stderr as unused; ``-options_left`` is
     PETSc's own (it prints its report at exit), not a solver's."""

@@ -1,10 +1,12 @@
-"""SIGINT and SIGTERM as a request to stop, honoured between time steps.
+"""SIGINT and SIGTERM as a request to stop, honoured between time steps and within a solve.
 
 A Python exception raised inside a PETSc callback is turned into a failed solve, which the
 step control answers with a smaller step: that is why a plain ``KeyboardInterrupt`` does not
 stop a transient run. Here the signal only sets a flag; the time loops call ``check`` once per
 step attempt, outside PETSc, and ``check`` raises ``Interrupted`` on every rank of the
-communicator as soon as any rank was signalled. A second signal ends the process at once.
+communicator as soon as any rank was signalled. A block model's residual asks ``signalled``
+at each evaluation and ends its solve there (``solvers.blocks.FilmBlock``), so a long Newton
+solve stops within one iteration. A second signal ends the process at once.
 """
 
 from __future__ import annotations
@@ -55,8 +57,8 @@ def requested() -> int | None:
     return _requested
 
 
-def check(comm=None) -> None:
-    """Raise ``Interrupted`` when any rank of ``comm`` (or this process) was signalled.
+def signalled(comm=None) -> int:
+    """The signal number any rank of ``comm`` (or this process) received, 0 for none.
 
     Collective when ``comm`` has more than one rank: every rank must call it at the same point.
     """
@@ -65,5 +67,11 @@ def check(comm=None) -> None:
         from mpi4py import MPI
 
         signum = comm.allreduce(signum, op=MPI.MAX)
-    if signum:
+    return signum
+
+
+def check(comm=None) -> None:
+    """Raise ``Interrupted`` when any rank of ``comm`` (or this process) was signalled
+    (collective as ``signalled``)."""
+    if signum := signalled(comm):
         raise Interrupted(signum)

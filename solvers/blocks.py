@@ -35,7 +35,8 @@ from dolfinx.fem.petsc import NonlinearProblem, assemble_residual, assign  # noq
 
 from treadsim.physics.film import FilmFields, drain_condition  # noqa: E402
 
-from .options import FILM_SPLIT, REAL_SPLIT, SolverOptions, transient_defaults  # noqa: E402
+from .options import (AFTER_FAILED_FACTOR, FILM_SPLIT, REAL_SPLIT, SolverOptions,  # noqa: E402
+                      transient_defaults)
 from .stepping import History, bdf_coefficients  # noqa: E402
 
 
@@ -402,8 +403,8 @@ class FilmBlock:
             if reset:                                # failed solve crashes in PETSc 3.25's
                 snes.getKSP().getPC().reset()        # VecDestroy)
         if reset:  # the next solve's new factor reads its options (mat_mumps_icntl_14) from
-            self._options.reinstate()  # the database: without them a factorization that
-        else:                          # needs them failed on every later solve
+            self._options.reinstate(AFTER_FAILED_FACTOR)  # the database: without them a
+        else:  # factorization that needs them failed on every later solve
             self._options.release(self.comm)
         if signum := interrupt.signalled(self.comm):  # its residual ended the solve: raise
             raise interrupt.Interrupted(signum)       # it here, outside PETSc

@@ -74,16 +74,20 @@ NEWTON = {
 DEFAULTS = NEWTON | LINEAR_DEFAULTS | {
     "mat_mumps_icntl_14": 1000,  # workspace %: the real dof's dense row and column (with a
     #                              zero diagonal when smooth) defeat MUMPS's estimate
-    "mat_mumps_icntl_6": 5,  # a maximum-product matching with its scaling (MC64): see below
 }
-"""Newton with one MUMPS LU per iteration: the transient systems' direct solver.
+"""Newton with one MUMPS LU per iteration: the transient systems' direct solver."""
 
-Soon after the load (t0 = 1 us) a film row's pressure terms are ``t / a0`` of its storage,
-~1e-10 of the real dof's row in the same column for 10 Pa s at 100 um: MUMPS's threshold
-pivoting then delays every film pivot to the root front, whose workspace overflows even at
-ICNTL(14) = 1000 % (INFOG(1) = -9, FACTOR_OUTMEMORY; SNES reason -100 at the first step of
-a Bingham strip, of a Newtonian one of 14 Pa s). The matching puts the large entries on the
-diagonal and scales them to 1 first (ICNTL(6) = 5), so no pivot is delayed for them."""
+AFTER_FAILED_FACTOR = {"mat_mumps_icntl_6": 5}
+"""Over ``DEFAULTS`` (under the user's options) for the factor a block makes afresh after a
+failed one: a maximum-product matching with its scaling (MC64), from the matrix of that
+solve. Soon after the load (t0 = 1 us) a film row's pressure terms are ``t / a0`` of its
+storage, ~1e-10 of the real dof's row in the same column for 10 Pa s at 100 um: MUMPS's
+threshold pivoting delays every film pivot to the root front, whose workspace overflows
+even at ICNTL(14) = 1000 % (INFOG(1) = -9, FACTOR_OUTMEMORY: SNES reason -100 at the first
+step of a Bingham strip, of a Newtonian one of 14 Pa s). The matching puts the large
+entries on the diagonal, scaled to 1, so no pivot is delayed for them. Not the default:
+its permutation and scaling come from the analysis, which the later factorizations reuse,
+and that of t0 fails them decades later (tests/test_compliant_hard.py at 4e7 s)."""
 
 FILM_SPLIT, REAL_SPLIT = "film", "real"
 """The two splits of a transient system (``blocks.FilmBlock``): every field dof, and the
@@ -223,13 +227,13 @@ class SolverOptions:
             print(f"treadsim: warning: PETSc option(s) {' '.join('-' + k for k in unused)} "
                   f"not used by the solver {self.prefix.rstrip('_')}", file=sys.stderr)
 
-    def reinstate(self) -> None:
-        """Put the options as given back into the database until the next ``release``: an
-        object that reads them again (a MUMPS factor made afresh after ``PCReset``) gets the
-        same ones, not PETSc's defaults."""
+    def reinstate(self, extra: dict | None = None) -> None:
+        """Put the options as given, over ``extra``, back into the database until the next
+        ``release``: an object that reads them again (a MUMPS factor made afresh after
+        ``PCReset``) gets the same ones, not PETSc's defaults."""
         from treadsim.fem import PETSc
 
         db = PETSc.Options()
-        self.options = dict(self.given)
+        self.options = dict(extra or {}) | self.given
         for key, value in self.options.items():
             db[self.prefix + key] = value

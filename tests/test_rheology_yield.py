@@ -146,8 +146,10 @@ def test_a_bingham_strip_from_block1s_scene_takes_its_first_step_and_stalls_as_t
     """Block1's scene cut to 12 x 200 mm (drained all round, smooth), in a Bingham paste of
     10 Pa s and 300 Pa: at t0 = 1 us the film rows' pressure terms are ~1e-10 of the force
     row's entries in their columns, and MUMPS's threshold pivoting ran out of workspace
-    (SNES reason -100 down to dt/t = 1e-9, at these two mesh sizes). Now the first step is
-    taken, the fluid carries p0 in every row, and the film stalls at the sand heap
+    (SNES reason -100 down to dt/t = 1e-9, at these two mesh sizes). Now the factor made
+    after the first failure takes the matching (``options.AFTER_FAILED_FACTOR``) and the
+    continuation solves the first step, the fluid carries p0 in every row, and the film
+    stalls at the sand heap
     ``p = G_y d(x)`` of the rectangle: ``h_stall = 2 tau_y <d> / p0``,
     ``<d> = a/4 - a^2/(12 b)``, to the P1 mesh's 1.5 %."""
     from pathlib import Path
@@ -171,13 +173,12 @@ def test_a_bingham_strip_from_block1s_scene_takes_its_first_step_and_stalls_as_t
 
 
 def test_after_a_failed_factorization_the_continuation_solves_with_the_blocks_options():
-    """The same cut of Block1's scene (Persson contact, the default mesh) with MUMPS's own
-    column permutation (ICNTL(6) = 7, the default before): the first solve from rest, at the
-    scene's gradient floor, overflows MUMPS's workspace; the continuation from the gradient
-    scale converges only if the factor made afresh after PCReset reads the block's options
-    (mat_mumps_icntl_14 = 1000) again. Before, they had been released after the failed
-    solve: every later solve of the block ran on PETSc's defaults and failed too (reason
-    -100). The step's fluid then carries p0 less the contact's share, to 1e-9."""
+    """The same cut of Block1's scene (Persson contact, the default mesh): the first solve
+    from rest, at the scene's gradient floor, overflows MUMPS's workspace; the continuation
+    from the gradient scale converges only if the factor made afresh after PCReset reads the
+    block's options (mat_mumps_icntl_14 = 1000) again. Before, they had been released after
+    the failed solve: every later solve of the block ran on PETSc's defaults and failed too
+    (reason -100). The step's fluid then carries p0 less the contact's share, to 1e-9."""
     from pathlib import Path
 
     from treadsim.fem import MPI
@@ -190,7 +191,7 @@ def test_after_a_failed_factorization_the_continuation_solves_with_the_blocks_op
     sc = load_scene(Path(__file__).parents[1] / "studies/scenes/block1.toml", [
         'geometry.length="12 mm"', 'geometry.width="200 mm"',
         'fluid={model="herschel-bulkley", consistency=10.0, flow_index=1.0, '
-        'yield_stress=300.0}', "numerics.petsc_options={mat_mumps_icntl_6=7}"])
+        'yield_stress=300.0}'])
     problem = resolve(sc)
     s = problem.scene
     pad = build_pad(s.geometry, s.numerics, MPI.COMM_WORLD)

@@ -154,9 +154,11 @@ def test_a_free_tilt_of_a_viscous_film_takes_its_first_step_at_the_default_start
     """Block1's scene cut to 12 x 200 mm, smooth, in a 14 Pa s oil, free to tilt about its
     centre: at the default start (1 us) the film rows' pressure terms are ~1e-10 of the
     force and moment rows' entries in their columns, and MUMPS's threshold pivoting ran out
-    of workspace ("no time step possible at t = 1e-06 s", SNES reason -100; it ran from
-    time.start = 1e-5). Now it squeezes level as the closed form
-    ``u = (u0^-2 + 2 p0 t / (12 eta <psi>))^(-1/2)`` to the default mesh's 0.6 %."""
+    of workspace at every step size ("no time step possible at t = 1e-06 s", SNES reason
+    -100; it ran from time.start = 1e-5). Now the factor made after the first failure takes
+    the matching (``options.AFTER_FAILED_FACTOR``): one rejected attempt, then it squeezes
+    level as the closed form ``u = (u0^-2 + 2 p0 t / (12 eta <psi>))^(-1/2)`` to the default
+    mesh's 0.6 %."""
     from pathlib import Path
 
     from treadsim.physics.drainage import mean_psi_rectangle
@@ -167,9 +169,10 @@ def test_a_free_tilt_of_a_viscous_film_takes_its_first_step_at_the_default_start
         'geometry.length="12 mm"', 'geometry.width="200 mm"', 'surface={model="smooth"}',
         f"fluid.viscosity={eta}", 'block.tilt="free"', "time.end=100", "time.outputs=[]",
         "time.milestones=[]"])
-    s = run_scene(sc, None, MPI.COMM_WORLD, [], progress=False).series
+    result = run_scene(sc, None, MPI.COMM_WORLD, [], progress=False)
+    assert result.summary["rejected_steps"]["solve"] <= 1
+    s = result.series
     t, u = s["time_s"], s["separation_m"]
-    assert t[1] == pytest.approx(1e-6 * np.exp(1e-2), rel=1e-12)
     closed = (u0**-2 + 2 * p0 * t / (12 * eta * mean_psi_rectangle(12e-3, 200e-3))) ** -0.5
     assert np.max(np.abs(u / closed - 1)) < 6e-3
     assert u[-1] < 0.1 * u0

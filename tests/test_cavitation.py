@@ -214,3 +214,29 @@ def test_a_cavitating_free_tilt_whose_edge_meets_the_substrate_ends_in_one_line_
     assert float(rows[-1]["smallest_gap_m"]) < 1e-12
     steps = np.diff(np.log([float(row["time_s"]) for row in rows]))
     assert steps[-1] < 1e-7
+
+
+def test_the_compliant_layer_under_a_reversed_tilt_cavitates_through_steps_of_1e_7(tmp_path):
+    """The compliant layer under Block1's tilted pad reversed (the rise -20 um: a diverging
+    film when sliding): it sucks, cavitates over half the pad and takes steps down to
+    dt/t ~ 1e-7, where theta's recomputed BDF weights parted from the loop's in the last
+    bits (before, "theta's BDF weight 2.28975e+07 is not the step's" ended it). It runs to
+    40 s, and int theta h plus the drains' outflow stays the initial volume to 1e-10."""
+    import csv
+
+    from conftest import run_cli
+
+    out = tmp_path / "run"
+    r = run_cli("-q", "run", "studies/scenes/block1_tilted_sliding.toml", "-o", out,
+                "--set", "numerics.mesh_size=4", "--set", "time.end=40",
+                "--set", "time.outputs=[]", "--set", 'geometry.shape.rise="-20 um"',
+                "--set", 'effects.block="compliant"')
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader(open(out / "timeseries.csv")))
+    assert float(rows[-1]["time_s"]) == 40.0
+    total = np.array([float(row["fluid_volume_m3"]) + float(row["drain_outflow_m3"])
+                      for row in rows])
+    assert np.max(np.abs(total / total[0] - 1)) < 1e-10
+    assert max(float(row["cavitated_area_ratio"]) for row in rows) > 0.5
+    steps = np.diff(np.log([float(row["time_s"]) for row in rows]))
+    assert steps.min() < 1e-6

@@ -125,3 +125,25 @@ def test_a_film_without_contact_draws_no_contact_plot_and_friction_marks_its_val
     ax = _drawn(figs["separation.png"]).axes[0]
     assert any(ln.get_xdata()[0] == start for ln in ax.get_lines()
                if np.ptp(ln.get_xdata()) == 0)
+
+
+def test_study_curves_are_told_apart_by_colour_for_one_axis_and_line_style_for_the_other():
+    """Issue 23, item 18: in the glycerol protocol study (zip of count, length, block, start
+    and end) the colour follows the wait (the axis with the most groups), the line style the
+    block and its count; keys that vary together count as one axis."""
+    from conftest import ROOT
+    from treadsim.outputs.report import case_styles
+    from treadsim.study import load_study
+
+    study = load_study(ROOT / "studies" / "sliding_glycerol.toml")
+    styles = case_styles(study, study.cases)
+    by = {}
+    for c in study.cases:
+        key = (c.values["geometry.count"], c.values["effects.block"], c.values["sliding.start"])
+        by[key] = styles[c.case_id]
+    starts = sorted({k[2] for k in by})
+    blocks = sorted({k[:2] for k in by})
+    assert len({by[(*b, s)]["color"] for b in blocks for s in starts[:1]}) == 1
+    assert len({by[(*blocks[0], s)]["color"] for s in starts}) == len(starts) == 4
+    assert len({by[(*b, starts[0])]["ls"] for b in blocks}) == len(blocks) == 4
+    assert len({by[(*blocks[0], s)]["ls"] for s in starts}) == 1

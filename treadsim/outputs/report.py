@@ -12,22 +12,50 @@ METRIC_UNITS = {"s": "s", "m": "m", "": "1"}
 """A metric column's suffix -> the unit shown on a metric plot's axis."""
 
 
+LINE_STYLES = ("-", "--", ":", "-.")
+
+
+def case_styles(study, cases) -> dict:
+    """Case id -> matplotlib line keywords that tell a study's curves apart: the colour by the
+    swept keys that split the cases into the most groups, the line style by the others
+    (keys that vary together, as a zip's start and end, count as one)."""
+    import matplotlib
+
+    partitions = []
+    for k in study.keys:
+        values = [repr(c.values[k]) for c in cases]
+        order = list(dict.fromkeys(values))
+        part = tuple(order.index(v) for v in values)
+        if len(order) > 1 and part not in partitions:
+            partitions.append(part)
+    partitions.sort(key=lambda p: -len(set(p)))
+    colour = partitions[0] if partitions else (0,) * len(cases)
+    rest = list(zip(*partitions[1:])) if len(partitions) > 1 else [()] * len(cases)
+    combos = list(dict.fromkeys(rest))
+    groups = max(colour) + 1 if colour else 1
+    cmap = matplotlib.colormaps["tab10" if groups <= 10 else "viridis"]
+    return {c.case_id: {"color": cmap(colour[i] if groups <= 10 else colour[i] / (groups - 1)),
+                        "ls": LINE_STYLES[combos.index(rest[i]) % len(LINE_STYLES)]}
+            for i, c in enumerate(cases)}
+
+
 def plot_histories(histories: dict, path: Path, title: str = "",
-                   marks: dict | None = None) -> None:
+                   marks: dict | None = None, styles: dict | None = None) -> None:
     """u(t) and contact(t) of one or more runs on log time, side by side, to a PNG.
 
     Args:
         histories: label -> dict with ``time_s``, ``separation_m`` and ``contact_fraction``
             (or ``contact_area_ratio``) lists.
         marks: label -> time (s) drawn as vertical dotted lines (e.g. footprint residence).
+        styles: label -> line keywords (``case_styles``); None: matplotlib's cycle.
     """
     fig, (ax_u, ax_c) = figure((12, 4.4), ncols=2)
     for label, h in histories.items():
-        t = h["time_s"]
-        ax_u.loglog(t, h["separation_m"], label=label)
+        t, style = h["time_s"], (styles or {}).get(label, {})
+        ax_u.loglog(t, h["separation_m"], label=label, **style)
         area = h.get("contact_area_ratio")
         use_area = area is not None and len(area) and not math.isnan(area[-1])
-        ax_c.semilogx(t, area if use_area else h["contact_fraction"], label=label)
+        ax_c.semilogx(t, area if use_area else h["contact_fraction"], label=label, **style)
     if all(all(math.isnan(c) for c in h["contact_fraction"]) for h in histories.values()):
         ax_c.text(0.5, 0.5, "no asperity contact:\nthe surfaces are smooth", ha="center",
                   va="center", transform=ax_c.transAxes)
@@ -46,17 +74,15 @@ def plot_histories(histories: dict, path: Path, title: str = "",
     save(fig, path, dpi=110)
 
 
-def plot_friction(histories: dict, path: Path, title: str = "") -> None:
+def plot_friction(histories: dict, path: Path, title: str = "",
+                  styles: dict | None = None) -> None:
     """The friction coefficient against the sliding distance (mm) of every sliding run
-    (label -> ``read_timeseries`` columns), one panel, to a PNG."""
-    import matplotlib
-
+    (label -> ``read_timeseries`` columns), one panel, to a PNG; ``styles`` as
+    ``plot_histories``'."""
     fig, ax = figure((9, 4.4))
-    colours = matplotlib.colormaps["tab20" if len(histories) <= 20 else "viridis"]
-    for i, (label, h) in enumerate(histories.items()):
+    for label, h in histories.items():
         x = [d * 1e3 for d in h["sliding_distance_m"]]
-        colour = colours(i) if len(histories) <= 20 else colours(i / (len(histories) - 1))
-        ax.plot(x, h["friction_coefficient"], label=label, color=colour)
+        ax.plot(x, h["friction_coefficient"], label=label, **(styles or {}).get(label, {}))
     ax.set(xlabel="sliding distance (mm)", ylabel="friction coefficient F_x / F_N (1)",
            xlim=(0, None), ylim=(0, None))
     ax.grid(True, alpha=0.3)
@@ -79,18 +105,20 @@ def study_report(study, outdir: Path) -> None:
     with open(outdir / "results.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     by_id = {c.case_id: c for c in study.cases}
-    histories = {}
+    histories, styles = {}, {}
+    by_case = case_styles(study, study.cases)
     for r in rows:
         series = outdir / "cases" / r["case_id"] / "timeseries.csv"
         case = by_id.get(r["case_id"])
         if r["status"] == "done" and series.is_file() and case is not None:
             label = case_label(study, case)
             histories[label] = read_timeseries(series, case.scene.load.nominal_pressure)
+            styles[label] = by_case[case.case_id]
     if histories:
-        plot_histories(histories, outdir / "histories.png", study.title, study.marks)
+        plot_histories(histories, outdir / "histories.png", study.title, study.marks, styles)
         sliding = {k: h for k, h in histories.items() if "friction_coefficient" in h}
         if sliding:
-            plot_friction(sliding, outdir / "friction.png", study.title)
+            plot_friction(sliding, outdir / "friction.png", study.title, styles)
     for m in study.metrics:
         for key in study.keys:
             pts = [(by_id[r["case_id"]].values[key], float(r[m.column])) for r in rows

@@ -526,8 +526,15 @@ def profile_plot(path: Path, x: np.ndarray, profiles: list, label: str = "separa
 
     fig, ax = figure((7, 4))
     cmap = colormaps["viridis"]
+    scale = 1.0
+    if label.endswith("(Pa)"):  # pressures in kPa or MPa
+        top = max((float(np.nanmax(np.abs(u))) for _, u in profiles if np.isfinite(u).any()),
+                  default=0.0)
+        scale, unit = (1e6, "MPa") if top >= 1e6 else (1e3, "kPa") if top >= 1e3 else (1.0, "Pa")
+        label = label.replace("(Pa)", f"({unit})")
     for i, (t, u) in enumerate(profiles):
-        (ax.semilogy if log else ax.plot)(x * 1e3, u, color=cmap(i / max(1, len(profiles) - 1)),
+        (ax.semilogy if log else ax.plot)(x * 1e3, np.asarray(u) / scale,
+                                          color=cmap(i / max(1, len(profiles) - 1)),
                                           label=f"t = {t:.3g} s")
     ax.set(xlabel="x along the centre line (mm)", ylabel=label,
            title=f"{label.split(' (')[0]} along the centre line")

@@ -77,11 +77,12 @@ class RunOutput:
         self.table = TimeseriesTable(outdir / "timeseries.csv" if outdir else None, comm,
                                      self.columns)
         drawn = outdir is not None and not minimal
+        snapped = drawn and len(outputs) > 0  # no empty snapshot file without output times
         self.snapshots = Snapshots(outdir, block.snapshot_name, block.field_spaces()) \
-            if drawn else None
+            if snapped else None
         body = block.body_field_spaces()
         self.body_snapshots = Snapshots(outdir, BODY_SNAPSHOT, body) \
-            if drawn and body else None
+            if snapped and body else None
         t0, t_end = time_span
         self.profile_block = block if block.profile and drawn else None
         if self.profile_block:

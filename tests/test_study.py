@@ -155,3 +155,21 @@ def test_item7_study_that_is_not_utf8_is_one_line(tmp_path):
     assert r.stderr.strip().splitlines() == [
         f"treadsim study: error: study = '{path}': not UTF-8 text (byte {len(BASE) + 9}); "
         "save it as UTF-8"]
+
+
+def test_plan_of_a_study_prints_each_case_s_cost_and_the_total(tmp_path):
+    """``treadsim plan STUDY`` (issue 23, item 16): one line per case with its id, swept
+    values, block, method and estimate, and a total that is their sum."""
+    import re
+
+    from conftest import ROOT
+
+    out = run_cli("plan", ROOT / "studies" / "demo_sliding.toml", "--set",
+                  "numerics.mesh_size=4")
+    assert out.returncode == 0, out.stderr
+    lines = out.stdout.strip().splitlines()
+    cases = [ln for ln in lines if re.match(r"\s+[0-9a-f]{12}  ", ln)]
+    assert len(cases) == 2 and "count = Block1, length = 25 mm: compliant, full" in cases[0]
+    each = [float(re.search(r"~([0-9.e+]+) s$", ln).group(1)) for ln in cases]
+    total = float(re.search(r"estimated ([0-9.e+]+) s in all", lines[-1]).group(1))
+    assert total == pytest.approx(sum(each), rel=5e-3)

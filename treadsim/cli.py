@@ -80,7 +80,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="go on with the stopped run in DIR from its last checkpoint (written "
                         "at each time.outputs time, every 10 min and when stopped), with the "
                         "same number of ranks; takes no SCENE, -o, --set or --overwrite")
-    _scene_command(sub, "plan", "effects, mesh, method and estimated cost, without solving")
+    _scene_command(sub, "plan", "effects, mesh, method and estimated cost, without solving (of "
+                   "a scene, or of each case of a study file and their total)")
     _scene_command(sub, "convergence", "accuracy against wall time over a ladder of numerical "
                    "choices", "results/convergence")
 
@@ -200,9 +201,15 @@ def _run(args, petsc_args: list[str]) -> None:
             "PETSc options: " + " ".join(f"-{k} {v}".strip() for k, v in
                                          summary["provenance"]["petsc_options"]["solver"].items())])
     elif args.command == "plan":
-        from .plan import plan_command
+        from .plan import plan_command, plan_study_command
+        from .scene import read_toml
 
-        plan_command(load_scene(args.scene, args.set))
+        if "sweep" in read_toml(args.scene):  # a study file: each case's plan
+            from .study import load_study
+
+            plan_study_command(load_study(args.scene, args.set))
+        else:
+            plan_command(load_scene(args.scene, args.set))
     elif args.command == "convergence":
         _fem()
         from .convergence import convergence_command

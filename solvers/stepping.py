@@ -13,10 +13,6 @@ import math
 from dataclasses import dataclass, field
 
 
-STEPS_PER_SLIDING_LENGTH = 20
-"""After the sliding start, at least this many steps per block length slid (L/U)."""
-
-
 @dataclass
 class StepControl:
     """Step-size rules, all in log time (a step of ``x`` is ``dt / t = e^x - 1``).

@@ -13,6 +13,7 @@ from conftest import SCENES, run_cli
 from treadsim.errors import SceneError
 from treadsim.problem import resolve
 from treadsim.scene import load_scene
+from treadsim.units import DIMENSIONS, to_si
 
 BLOCK1 = SCENES / "block1.toml"
 
@@ -244,3 +245,72 @@ def test_item7_the_load_limit_is_full_contact_by_persson_area_law():
     assert contact_area_ratio(spectrum, e_star, p) == pytest.approx(0.99, rel=1e-12)
     _rejected(BLOCK1, f"load.nominal_pressure={p * 1.001}", f"must be < {p:.3g} Pa")
     resolve(load_scene(BLOCK1, [f"load.nominal_pressure={p * 0.999}"]))
+
+
+# --- issue 23: hardening and ease of use -----------------------------------------------------
+
+def _study_file(tmp_path, sweep: str):
+    path = tmp_path / "study.toml"
+    path.write_text(f'[base]\nfrom = "{BLOCK1}"\nnumerics = {{ mesh_size = 4 }}\n\n' + sweep)
+    return path
+
+
+def test_issue23_item1_velocity_without_a_number_is_one_line_in_run_plan_and_study(tmp_path):
+    words = ("sliding.velocity = 'fast': not a number with a unit (e.g. '1 mm/s'); must be "
+             ">= 0 m/s and <= 100 m/s")
+    _refused(tmp_path, BLOCK1, "--set", 'sliding.velocity="fast"', words=words)
+    r = run_cli("plan", BLOCK1, "--set", 'sliding.velocity="fast"')
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [
+        f"treadsim plan: error: {words}"], r.stderr
+    study = _study_file(tmp_path, '[[sweep]]\nkey = "sliding.velocity"\nvalues = ["fast"]\n')
+    r = run_cli("study", study, "-o", tmp_path / "out")
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [
+        f"treadsim study: error: case 1 of 1 (sliding.velocity = 'fast'): {words}"], r.stderr
+
+
+@pytest.mark.parametrize("dimension", sorted(DIMENSIONS))
+def test_issue23_item1_every_dimension_has_an_example_for_its_message(dimension):
+    with pytest.raises(ValueError, match=r"not a number with a unit \(e\.g\. '|give a plain"):
+        to_si("fast", dimension)
+
+
+@pytest.mark.parametrize("override, words", [
+    ('sliding.velocity="1 c"', "sliding.velocity = '1 c': must be >= 0 m/s and <= 100 m/s"),
+    ('time.end="1e300 s"', "time.end = '1e300 s': must be > 0 s and <= 1e+09 s"),
+    ('rubber.youngs_modulus="1e20 Pa"',
+     "rubber.youngs_modulus = '1e20 Pa': must be > 0 Pa and <= 1e+12 Pa"),
+    ('fluid.viscosity="1e20 Pa*s"',
+     "fluid.viscosity = '1e20 Pa*s': must be > 0 Pa*s and <= 1e+12 Pa*s"),
+    ('fluid.cavitation_pressure="-1e30 Pa"',
+     "fluid.cavitation_pressure = '-1e30 Pa': must be >= -1e+09 Pa and <= 0 Pa"),
+    ('block.pivot_offset="1 km"', "block.pivot_offset = '1 km': must be >= -10 m and <= 10 m"),
+    ('geometry.shape={kind="tilt", rise="1 km"}',
+     "geometry.shape.rise = '1 km': must be >= -10 m and <= 10 m"),
+])
+def test_issue23_item8_unit_bearing_fields_have_sane_ranges(override, words):
+    _rejected(BLOCK1, override, words)
+
+
+def test_issue23_item8_100_m_s_on_a_25_mm_block_is_refused_fast_by_the_step_budget(tmp_path):
+    import time
+
+    t0 = time.perf_counter()
+    line = _refused(tmp_path, BLOCK1, "--set", 'sliding.velocity="100 m/s"',
+                    words="sliding.velocity = 100.0: ~8e+08 time steps > numerics.step_budget "
+                          "= 100,000: 20 per block length slid, sliding.velocity x (time.end - "
+                          "sliding.start) / geometry.length = 4e+07 lengths")
+    assert time.perf_counter() - t0 < 30 and "time.end" in line
+
+
+def test_issue23_item8_plan_counts_the_steps_and_run_refuses_past_the_budget(tmp_path):
+    scene = SCENES / "block1_tilted_sliding.toml"
+    r = run_cli("plan", scene)
+    assert r.returncode == 0, r.stderr
+    assert "time steps: ~281 (25 per decade of time, 20 per block length slid), within " \
+           "numerics.step_budget 100,000" in r.stdout
+    _refused(tmp_path, scene, "--set", "numerics.step_budget=200",
+             words="~281 time steps > numerics.step_budget = 200")
+    with pytest.raises(SceneError, match=r"^time\.end = 10000\.0: ~250 time steps > "
+                       r"numerics\.step_budget = 100: 25 per decade of time\.end / time\.start "
+                       r"\(10 decades\)"):
+        load_scene(BLOCK1, ["numerics.step_budget=100"])

@@ -55,10 +55,11 @@ values = { lin = [1e5, 4e5, 4] }
 
 @pytest.mark.parametrize("sweep, words", [
     ('[[sweep]]\nkey = "fluid.viscosity"\nvalues = [1e-3, -1.0]',
-     "case 2 of 2 (fluid.viscosity = -1.0): fluid.viscosity = -1.0: must be > 0 Pa*s"),
+     "case 2 of 2 (fluid.viscosity = -1.0): fluid.viscosity = -1.0: must be > 0 Pa*s and "
+     "<= 1e+12 Pa*s"),
     ('[[sweep]]\nkey = "fluid.viscosity"\nvalues = ["abc", true]',
      "case 1 of 2 (fluid.viscosity = 'abc'): fluid.viscosity = 'abc': not a number with a unit "
-     "(e.g. '1.4 Pa*s')"),
+     "(e.g. '1.4 Pa*s'); must be > 0 Pa*s and <= 1e+12 Pa*s"),
     ('[[sweep]]\nkey = "hierarchy.levels"\nvalues = [0, 7]',
      "case 2 of 2 (hierarchy.levels = 7): hierarchy.levels = 7: must be an integer 0..3"),
 ])
@@ -155,3 +156,15 @@ def test_item7_study_that_is_not_utf8_is_one_line(tmp_path):
     assert r.stderr.strip().splitlines() == [
         f"treadsim study: error: study = '{path}': not UTF-8 text (byte {len(BASE) + 9}); "
         "save it as UTF-8"]
+
+
+def test_issue23_item8_every_ready_scene_and_study_case_is_within_the_step_budget():
+    """Validation refuses a scene past numerics.step_budget, so each must load, with room."""
+    from treadsim.scene import estimated_steps
+
+    studies = sorted((SCENES.parent).glob("*.toml"))
+    scenes = [load_scene(p) for p in sorted(SCENES.glob("*.toml"))]
+    cases = [c.scene for p in studies for c in load_study(p).cases]
+    assert len(studies) >= 19 and len(scenes) >= 9
+    for scene in scenes + cases:
+        assert sum(estimated_steps(scene)) <= scene.numerics.step_budget / 10, scene.source

@@ -15,9 +15,9 @@ wheel's PETSc, one thread):
   ``CACHED_MESH_SECONDS_PER_ELEMENT`` when the mesh cache (geometry/cache.py) holds the pad;
 - the solves: one sparse solve of ``n`` unknowns costs ``SECONDS_PER_DOF[solver] * n``; the
   reduced method makes ``TABLE_SOLVES`` of them when channels are resolved (one otherwise), the
-  full method ``STEPS_PER_DECADE`` steps per decade of time (``LAYER_STEPS_PER_DECADE`` for a
-  compliant or elastic block) plus, after a sliding start, ``STEPS_PER_SLIDING_LENGTH`` per
-  block length slid, each ``NEWTON_PER_STEP`` solves;
+  full method ``scene.STEPS_PER_DECADE`` steps per decade of time (``LAYER_STEPS_PER_DECADE``
+  for a compliant or elastic block) plus, after a sliding start,
+  ``scene.STEPS_PER_SLIDING_LENGTH`` per block length slid, each ``NEWTON_PER_STEP`` solves;
 - the elastic block's 3D body (``elastic_body_cost``; measured 2026-12-16 with a box body
   and in Block1/Block4 runs, docs/elastic.md): ``ELASTIC_DOFS_PER_TRIANGLE`` P2-P1 unknowns per
   film triangle, one MUMPS factorization (``ELASTIC_FACTOR_SECONDS_PER_DOF``), and per step
@@ -33,6 +33,8 @@ import math
 import os
 from pathlib import Path
 
+from .scene import STEPS_PER_DECADE, STEPS_PER_SLIDING_LENGTH, estimated_steps
+
 SECONDS_PER_DOF = {"direct": 2.3e-6, "iterative": 4e-6}
 """CPU s per unknown of one resistance solve: MUMPS LU (refactorised, the symbolic analysis
 reused; measured 2.2e-6 at 43k P1 dofs, 2.5e-6 at 156k, 2.9e-6 at 1.2M P2) and CG + GAMG
@@ -43,7 +45,6 @@ assembly and the SNES's Python callbacks (Block1's full method, 255 unknowns: ~7
 took 1.8 s of its 4.0 s, where the per-unknown cost gives 0.44 s)."""
 MESH_SECONDS_PER_ELEMENT = 2.3e-5
 CACHED_MESH_SECONDS_PER_ELEMENT = 8e-6
-STEPS_PER_DECADE = 25
 LAYER_STEPS_PER_DECADE = 11
 """Steps per decade of a compliant or elastic block's run (Block1, Block4 to 1e3-2e3 s from
 1e-6 s: 90-103 steps over 9-9.3 decades)."""
@@ -109,11 +110,7 @@ def estimate(scene, effects: dict, elements: int) -> dict:
         layer = effects["block"]["choice"] in ("compliant", "elastic")
         steps = (LAYER_STEPS_PER_DECADE if layer else STEPS_PER_DECADE) * decades
         if effects.get("sliding", {}).get("choice", "none") != "none":
-            from .solvers.stepping import STEPS_PER_SLIDING_LENGTH
-
-            numbers = effects["sliding"]["numbers"]
-            slid = max(0.0, scene.time.end - max(scene.sliding.start, scene.time.start))
-            steps += STEPS_PER_SLIDING_LENGTH * slid / numbers["sliding_time_scale_s"]
+            steps += estimated_steps(scene)[1]
         fields = 2 if layer else 1
         solves = int(steps * NEWTON_PER_STEP)
     body = {"body_dofs": 0, "coupling_solves": 0, "body_seconds": 0.0, "body_mesh_seconds": 0.0}
@@ -183,6 +180,10 @@ def plan_command(scene) -> dict:
         print(f"block rule: {rule}")
     print(f"mesh: ~{cost['elements']:,} triangles, ~{cost['dofs']:,} unknowns "
           f"(P{scene.numerics.element_degree}){', cached' if cost['mesh_cached'] else ''}")
+    squeeze, slide = estimated_steps(scene)
+    print(f"time steps: ~{squeeze + slide:,.0f} ({STEPS_PER_DECADE} per decade of time, "
+          f"{STEPS_PER_SLIDING_LENGTH} per block length slid), within numerics.step_budget "
+          f"{scene.numerics.step_budget:,}")
     if cost["body_dofs"]:
         print(f"3D body: ~{cost['body_dofs']:,} unknowns (P2-P1, extruded), one MUMPS "
               f"factorization and ~{cost['coupling_solves']:,} coupling solves, "

@@ -329,7 +329,8 @@ def _free_tilt(effects) -> tuple[float, float, float] | None:
 def _step_control(scene, effects):
     """Step rules: the scene's tolerance; under sliding the start is hit and the steps after
     it are capped at ``L / (U STEPS_PER_SLIDING_LENGTH)``."""
-    from .solvers.stepping import STEPS_PER_SLIDING_LENGTH, StepControl
+    from .scene import STEPS_PER_SLIDING_LENGTH
+    from .solvers.stepping import StepControl
 
     control = StepControl(tolerance=scene.numerics.time_tolerance)
     if effects["sliding"]["choice"] == "none":
@@ -343,7 +344,7 @@ def _sliding_samples(scene, effects) -> list[float]:
     """Sample times (s) of a reduced run that slides: the onset, a break-loose sample
     ``L / (U BREAK_LOOSE_FRACTION)`` after it, then every ``L / (U STEPS_PER_SLIDING_LENGTH)``
     (the rows the full method gives), so the friction against distance is resolved."""
-    from .solvers.stepping import STEPS_PER_SLIDING_LENGTH
+    from .scene import STEPS_PER_SLIDING_LENGTH
 
     if effects["sliding"]["choice"] == "none":
         return []

@@ -38,6 +38,18 @@ ROUGHNESS_RANGE = dict(lo=1e-10, lo_open=False, hi=1e-2)
 WAVENUMBER_RANGE = dict(lo=1e-2, lo_open=False, hi=1e11)
 """Roughness wavenumbers: wavelengths from 600 m down to 0.06 nm (atomic)."""
 
+MAX_VELOCITY = 100.0
+"""Fastest sliding, m/s (360 km/h: a locked racing tyre)."""
+MAX_TIME = 1e9
+"""Longest run, s (about 30 years)."""
+
+STEPS_PER_DECADE = 25
+"""Time steps per decade of a rigid block's time-stepped run (Block1 to 1e4 s; the step
+budget and ``treadsim plan`` count with it)."""
+STEPS_PER_SLIDING_LENGTH = 20
+"""After the sliding start, at least this many steps per block length slid (L/U): the
+full method's largest step, and the reduced method's samples."""
+
 
 def _f(kind, default=REQUIRED, *, lo=None, lo_open=True, hi=None, hi_open=False, choices=None,
        doc=""):
@@ -98,17 +110,17 @@ class Shape:
     kind: str = _f("choice", "flat", choices=SHAPE_KINDS,
                    doc="flat | tilt (rise) | tilt-flat (rise, flat_length) | step "
                        "(step_height, step_length) | crown (crown_radius)")
-    rise: float | None = _f("length", None,
+    rise: float | None = _f("length", None, lo=-10.0, lo_open=False, hi=10.0,
                             doc="tilt, tilt-flat: gap at the x- edge minus gap at the x+ edge, m; "
                                 "signed (negative: the reversed pad)")
-    flat_length: float | None = _f("length", None, lo=0,
+    flat_length: float | None = _f("length", None, lo=0, hi=10.0,
                                    doc="tilt-flat: length of the flat land at the smaller-gap "
                                        "end, m (part of the block length)")
-    step_height: float | None = _f("length", None, lo=0,
+    step_height: float | None = _f("length", None, lo=0, hi=10.0,
                                    doc="step: height of the raised inlet part (Rayleigh step), m")
-    step_length: float | None = _f("length", None, lo=0,
+    step_length: float | None = _f("length", None, lo=0, hi=10.0,
                                    doc="step: length of the raised part from the x- edge, m")
-    crown_radius: float | None = _f("length", None, lo=0,
+    crown_radius: float | None = _f("length", None, lo=0, hi=1e4,
                                     doc="crown: h_s = (x - x_c)^2 / (2 R) about the block "
                                         "centre x_c, m")
 
@@ -156,7 +168,7 @@ class Geometry:
 
 @dataclass
 class Rubber:
-    youngs_modulus: float = _f("pressure", 5e6, lo=0, doc="Young's modulus E, Pa")
+    youngs_modulus: float = _f("pressure", 5e6, lo=0, hi=1e12, doc="Young's modulus E, Pa")
     poisson_ratio: float = _f("dimensionless", 0.5, lo=-1, hi=0.5, doc="Poisson ratio nu")
     thickness: float = _f("length", 6e-3, **LENGTH_RANGE, doc="layer thickness h0, m")
 
@@ -223,7 +235,7 @@ class Fluid:
                     doc="flow law: newtonian (viscosity) | power-law (consistency, "
                         "flow_index) | herschel-bulkley (consistency, flow_index, "
                         "yield_stress; flow_index = 1 is Bingham); docs/rheology.md")
-    viscosity: float = _f("viscosity", 1.4, lo=0, doc="newtonian: viscosity eta, Pa s")
+    viscosity: float = _f("viscosity", 1.4, lo=0, hi=1e12, doc="newtonian: viscosity eta, Pa s")
     consistency: float | None = _f("consistency", None, lo=0,
                                    doc="power-law, herschel-bulkley: consistency K of "
                                        "tau = tau_y + K gdot^n, Pa s^n (a plain number: its "
@@ -239,8 +251,8 @@ class Fluid:
                                    "over its scale p0 / sqrt(3 <psi>) and the leak of an "
                                    "unyielded film over the law's conductance at yield "
                                    "(docs/rheology.md has a study of the answers against it)")
-    cavitation_pressure: float = _f("pressure", WATER_VAPOUR_CAVITATION_PRESSURE, lo=None,
-                                    hi=0, doc="gauge pressure below which the film cavitates, "
+    cavitation_pressure: float = _f("pressure", WATER_VAPOUR_CAVITATION_PRESSURE, lo=-1e9,
+                                    lo_open=False, hi=0, doc="gauge pressure below which the film cavitates, "
                                               "Pa; default -97 kPa, water's vapour pressure "
                                               "under 100 kPa ambient (0: gas-saturated, the "
                                               "Swift-Stieber limit)")
@@ -272,7 +284,7 @@ class Block:
                    doc="the plate's rotation about y: held level, or free under the moment "
                        "balance about the pivot (friction acting rubber.thickness below the "
                        "plate; docs/sliding.md)")
-    pivot_offset: float = _f("length", 0.0,
+    pivot_offset: float = _f("length", 0.0, lo=-10.0, lo_open=False, hi=10.0,
                              doc="free tilt: the pivot's distance along +x from the centre of "
                                  "the blocks, m (signed, inside the blocks' x extent; 0: the "
                                  "centre)")
@@ -280,10 +292,10 @@ class Block:
 
 @dataclass
 class Sliding:
-    velocity: float = _f("velocity", 0.0, lo=0, lo_open=False,
+    velocity: float = _f("velocity", 0.0, lo=0, lo_open=False, hi=MAX_VELOCITY,
                          doc="substrate speed along +x relative to the block, m/s (0: "
                              "stationary); fluid enters at the x- edge")
-    start: float = _f("time", 0.0, lo=0, lo_open=False,
+    start: float = _f("time", 0.0, lo=0, lo_open=False, hi=MAX_TIME,
                       doc="waiting time before sliding begins, s; the block only squeezes "
                           "before it, and the steps hit it exactly")
 
@@ -297,7 +309,7 @@ class Friction:
 
 @dataclass
 class Time:
-    end: float = _f("time", 1e4, lo=0, doc="end of the run, s")
+    end: float = _f("time", 1e4, lo=0, hi=MAX_TIME, doc="end of the run, s")
     start: float = _f("time", 1e-6, lo=0, doc="first time after loading, s")
     milestones: list = _f("list:length", [], lo=0,
                           doc="separations whose arrival times are reported, m")
@@ -325,6 +337,9 @@ class Numerics:
                                       doc="minimum elements across the narrowest channel")
     element_budget: int = _f("int", 2_000_000, lo=1, lo_open=False, hi=100_000_000,
                              doc="largest element count a build may make")
+    step_budget: int = _f("int", 100_000, lo=1, lo_open=False, hi=1_000_000_000,
+                          doc="most time steps a run may take, as estimated before it starts "
+                              "(``estimated_steps``: treadsim plan shows the count)")
     time_tolerance: float = _f("dimensionless", 1e-4, lo=1e-10, lo_open=False, hi=1,
                                hi_open=True,
                                doc="relative local error per time step")
@@ -459,7 +474,9 @@ def _convert(path: str, raw, m, base: Path | None):
     try:
         x = to_si(raw, kind)
     except ValueError as e:
-        raise SceneError(path, raw, f"{e}") from None
+        allowed = _range_text(m)
+        raise SceneError(path, raw, f"{e}" + (f"; must be {allowed}" if allowed else "")) \
+            from None
     _check_range(path, raw, x, m)
     return x
 
@@ -708,8 +725,46 @@ def scene_from_dict(raw: dict, base: Path | None = None, source: str | None = No
     if scene.sliding.velocity > 0 and scene.sliding.start >= scene.time.end:
         raise SceneError("sliding.start", scene.sliding.start,
                          f"must be < time.end ({scene.time.end:g} s) when sliding.velocity > 0")
+    _check_step_budget(scene)
     scene.source = source
     return scene
+
+
+def estimated_steps(scene: Scene) -> tuple[float, float]:
+    """``(steps of the squeeze, steps of the slide)`` a run of ``scene`` takes, estimated:
+    ``STEPS_PER_DECADE`` per decade of time.end / time.start, and ``STEPS_PER_SLIDING_LENGTH``
+    per block length slid after sliding.start (its sliding time scale L/U)."""
+    t = scene.time
+    squeeze = STEPS_PER_DECADE * math.log10(t.end / t.start)
+    g, speed = scene.geometry, scene.sliding.velocity
+    length = g.length if g.length is not None else 2 * (g.radius or 0.0)
+    if speed == 0 or length == 0:
+        return squeeze, 0.0
+    slid = max(0.0, t.end - max(scene.sliding.start, t.start))
+    return squeeze, STEPS_PER_SLIDING_LENGTH * slid * speed / length
+
+
+def _check_step_budget(scene: Scene) -> None:
+    """SceneError naming the count and its fields when ``estimated_steps`` passes
+    ``numerics.step_budget``."""
+    squeeze, slide = estimated_steps(scene)
+    budget = scene.numerics.step_budget
+    if squeeze + slide <= budget:
+        return
+    if slide > squeeze:
+        g = scene.geometry
+        what = ("geometry.length" if g.length is not None else "geometry.radius")
+        raise SceneError("sliding.velocity", scene.sliding.velocity,
+                         f"~{squeeze + slide:.3g} time steps > numerics.step_budget = "
+                         f"{budget:,}: {STEPS_PER_SLIDING_LENGTH} per block length slid, "
+                         f"sliding.velocity x (time.end - sliding.start) / {what} = "
+                         f"{slide / STEPS_PER_SLIDING_LENGTH:.3g} lengths; lower "
+                         "sliding.velocity or time.end, or raise numerics.step_budget")
+    raise SceneError("time.end", scene.time.end,
+                     f"~{squeeze + slide:.3g} time steps > numerics.step_budget = {budget:,}: "
+                     f"{STEPS_PER_DECADE} per decade of time.end / time.start "
+                     f"({squeeze / STEPS_PER_DECADE:.3g} decades); raise time.start, lower "
+                     "time.end or raise numerics.step_budget")
 
 
 def load_scene(path: str | Path, overrides: list[str] | tuple = ()) -> Scene:

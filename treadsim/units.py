@@ -104,7 +104,12 @@ def to_si(value, dimension: str) -> float:
     return number * factor
 
 
+EXAMPLES = {"length": "25 mm", "pressure": "0.16 MPa", "viscosity": "1.4 Pa*s",
+            "consistency": "10", "time": "10 s", "velocity": "1 mm/s",
+            "wavenumber": "1e4 1/m", "spectrum": "1e-20 m**4", "angle": "60 deg",
+            "dimensionless": "0.5"}
+"""An example value of each of ``DIMENSIONS`` (for the messages)."""
+
+
 def _example(dimension: str) -> str:
-    return {"length": "25 mm", "pressure": "0.16 MPa", "viscosity": "1.4 Pa*s",
-            "time": "10 s", "wavenumber": "1e4 1/m", "spectrum": "1e-20 m**4",
-            "angle": "60 deg", "dimensionless": "0.5"}[dimension]
+    return EXAMPLES[dimension]

@@ -314,3 +314,11 @@ def test_issue23_item8_plan_counts_the_steps_and_run_refuses_past_the_budget(tmp
                        r"numerics\.step_budget = 100: 25 per decade of time\.end / time\.start "
                        r"\(10 decades\)"):
         load_scene(BLOCK1, ["numerics.step_budget=100"])
+
+
+def test_issue23_item11_reduced_method_with_mass_conserving_cavitation_is_refused(tmp_path):
+    _refused(tmp_path, BLOCK1, "--set", 'effects.cavitation="mass-conserving"', "--set",
+             'numerics.method="reduced"', "--set", "numerics.mesh_size=4",
+             words="numerics.method = 'reduced': the reduced method has no cavitation")
+    named = resolve(load_scene(BLOCK1, ['effects.cavitation="mass-conserving"']))
+    assert named.method == "full" and "cavitation" in named.effects["method"]["reason"]

@@ -42,8 +42,8 @@ Rules for ``auto``:
   a non-Newtonian film's estimates (``film_estimate``) use the strip with the pad's
   ``<psi>``;
 - method: reduced (an ODE in u over a table of the pad's resistance) for a rigid block
-  with a Newtonian film, without the Couette term or a free tilt, full (the transient PDE)
-  otherwise;
+  with a Newtonian film, without the Couette term, a free tilt or mass-conserving cavitation,
+  full (the transient PDE) otherwise;
 - channel levels: see ``resolve_levels``.
 """
 
@@ -367,9 +367,14 @@ def cavitation_effect(scene, sliding: str) -> dict:
 
 
 def method_effect(scene, block: str, sliding: str = "none", tilt: str = "held",
-                  rheology: str = "newtonian") -> dict:
-    """The method effect for the decided ``block``, ``sliding``, ``tilt`` and ``rheology``."""
+                  rheology: str = "newtonian", cavitation: str = "none") -> dict:
+    """The method effect for the decided ``block``, ``sliding``, ``tilt``, ``rheology`` and
+    ``cavitation``."""
     m = scene.numerics.method
+    if m == "reduced" and cavitation == "mass-conserving":
+        raise SceneError("numerics.method", m, "the reduced method has no cavitation (its "
+                         "pressure is -(du/dt) psi, never cut off): use 'full' or 'auto' with "
+                         "effects.cavitation = 'mass-conserving', or set it to 'none'")
     if m == "reduced" and rheology != "newtonian":
         raise SceneError("numerics.method", m, f"the reduced method needs a Newtonian film "
                          f"(fluid.model = {rheology!r}: the flux is not linear in p); use "
@@ -395,6 +400,9 @@ def method_effect(scene, block: str, sliding: str = "none", tilt: str = "held",
                        "holds; the transient PDE is solved")
     if sliding == "couette":
         return _effect("full", "the Couette flux has a divergence: the transient PDE is solved")
+    if cavitation == "mass-conserving":
+        return _effect("full", "effects.cavitation = 'mass-conserving': the film fraction is an "
+                       "unknown of the transient PDE (the reduced method has no cavitation)")
     if tilt == "free":
         return _effect("full", "block.tilt = 'free': the plate's rotation is an unknown of the "
                        "transient PDE (the reduced method holds it level)")

@@ -102,7 +102,8 @@ def resolve(scene: Scene) -> Problem:
     effects["rheology"] = rheology_effect(scene)
     effects["method"] = method_effect(scene, effects["block"]["choice"],
                                       effects["sliding"]["choice"], effects["tilt"]["choice"],
-                                      effects["rheology"]["choice"])
+                                      effects["rheology"]["choice"],
+                                      effects["cavitation"]["choice"])
     scene = dataclasses.replace(
         scene, effects=dataclasses.replace(scene.effects, block=effects["block"]["choice"],
                                            cavitation=effects["cavitation"]["choice"]),

@@ -76,6 +76,8 @@ def pad_session(g: Geometry, numerics: Numerics, comm=MPI.COMM_WORLD, keep_model
         cell_tags.name, facet_tags.name = "cell_tags", "facet_tags"
         areas = {name: tagged_area(mesh, cell_tags, tag) for name, tag in groups.items()
                  if name == "blocks" or name.startswith("channels_")}
+        if source == "file":
+            check_fits(plan.layout, mesh, areas.get("blocks", 0.0), g.mesh_file)
         info = {"element_count": mesh.topology.index_map(2).size_global,
                 "estimated_elements": plan.estimate, "smallest_feature_m": plan.smallest_feature,
                 "build_time_s": build_time, "mesh_time_s": mesh_time,
@@ -203,6 +205,57 @@ def _depths(path: str, plan, cells: dict, groups: dict) -> dict:
         raise SceneError(FIELD, path, "needs the physical groups 'blocks' and 'rim' or a "
                          "'drain_Lk' (docs/geometry.md)")
     return depth
+
+
+FIT_TOLERANCE = 0.01
+"""A given mesh's extent and block area may differ from the scene's pad by this fraction of
+its size, beyond what its curved edges allow (between their chords and the arcs)."""
+
+
+def check_fits(layout, mesh, block_area: float, path: str) -> None:
+    """SceneError naming ``geometry.mesh_file`` unless the mesh spans the scene's pad (its
+    bounding box) and its ``blocks`` group has the pad's block area (m^2): a mesh of another
+    pad would run as this scene. A curved edge may lie anywhere between its chord and its
+    arc, and ``FIT_TOLERANCE`` more."""
+    x = mesh.geometry.x
+    have = [mesh.comm.allreduce(f(x[:, i], initial=init), op=op) for i in (0, 1)
+            for f, init, op in ((np.min, np.inf, MPI.MIN), (np.max, -np.inf, MPI.MAX))]
+    chords, arcs = _outline(layout, False), _outline(layout, True)
+    size = max(arcs[0][1] - arcs[0][0], arcs[0][3] - arcs[0][2])
+    fits = all(min(a, b) - FIT_TOLERANCE * size <= v <= max(a, b) + FIT_TOLERANCE * size
+               for v, a, b in zip(have, chords[0], arcs[0]))
+    lo, hi = sorted((chords[1], arcs[1]))
+    if not (fits and lo * (1 - FIT_TOLERANCE) <= block_area <= hi * (1 + FIT_TOLERANCE)):
+        def box(b):
+            return f"x {b[0]:.4g}..{b[1]:.4g} m, y {b[2]:.4g}..{b[3]:.4g} m"
+        raise SceneError(FIELD, path, f"is another pad: it spans {box(have)} with blocks of "
+                         f"{block_area:.4g} m^2, the scene's pad {box(arcs[0])} with blocks of "
+                         f"{arcs[1]:.4g} m^2 (give the mesh of this scene's geometry)")
+
+
+def _outline(layout, arcs: bool) -> tuple[list, float]:
+    """The layout's bounding box ``[x0, x1, y0, y1]`` (m) and block area (m^2), with its
+    curved edges as arcs (16 points along each, the shorter arc as ``Layout.area`` takes it),
+    or as chords."""
+    points, area = [], 0.0
+    for face in layout.faces:
+        for a, b in layout.edges(face):
+            points.append(layout.points[a])
+            if arcs and (a, b) in layout.arcs:
+                (xa, ya), (xb, yb) = layout.points[a], layout.points[b]
+                xc, yc = layout.points[layout.arcs[a, b]]
+                start = np.arctan2(ya - yc, xa - xc)
+                turn = (np.arctan2(yb - yc, xb - xc) - start + np.pi) % (2 * np.pi) - np.pi
+                r = np.hypot(xa - xc, ya - yc)
+                points += [(xc + r * np.cos(start + s * turn), yc + r * np.sin(start + s * turn))
+                           for s in np.linspace(0, 1, 16)]
+        if face.level == 0 and not face.hole:
+            area += layout.area(face) if arcs else sum(
+                0.5 * (layout.points[a][0] * layout.points[b][1]
+                       - layout.points[b][0] * layout.points[a][1])
+                for a, b in layout.edges(face))
+    xy = np.array(points)
+    return [float(f(xy[:, i])) for i in (0, 1) for f in (np.min, np.max)], area
 
 
 def _everywhere(comm, path: Path | None) -> bool:

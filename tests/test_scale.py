@@ -193,6 +193,23 @@ def test_a_written_msh_or_xdmf_is_the_input_of_a_run(tmp_path, monkeypatch):
         assert not (tmp_path / "c").exists()
 
 
+def test_issue23_item10_another_pads_mesh_is_refused_in_one_line(tmp_path):
+    """Block1 given Block4's pad.msh or pad.xdmf (four blocks over 31 mm, the same block area)
+    ran as Block4; its extent against the scene's pad refuses it, nothing written."""
+    done = run_cli("mesh", SCENES / "block4.toml", "-o", tmp_path / "mesh", "--format", "msh,xdmf")
+    assert done.returncode == 0, done.stderr
+    for name in ("pad.msh", "pad.xdmf"):
+        given = tmp_path / "mesh" / name
+        r = run_cli("run", SCENES / "block1.toml", "-o", tmp_path / "out", "--set",
+                    f"geometry.mesh_file='{given}'")
+        assert r.returncode == 2 and r.stderr.strip().splitlines() == [
+            f"treadsim run: error: geometry.mesh_file = '{given}': is another pad: it spans "
+            "x 0..0.031 m, y 0..0.05 m with blocks of 0.00125 m^2, the scene's pad x 0..0.025 "
+            "m, y 0..0.05 m with blocks of 0.00125 m^2 (give the mesh of this scene's "
+            "geometry)"], r.stderr
+        assert not (tmp_path / "out").exists()
+
+
 def _write_square_xdmf(path, cell_tag: int, facet_tag: int) -> None:
     """A 1 mm unit square as XDMF: every cell ``cell_tag``, every boundary facet
     ``facet_tag``."""

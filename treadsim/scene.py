@@ -163,7 +163,8 @@ class Geometry:
     mesh_file: str | None = _f("path", None, doc="a gmsh .msh with the physical groups of "
                                "docs/geometry.md, or an XDMF with their tags (treadsim mesh), of "
                                "this pad, used instead of meshing it (every kind; the levels "
-                               "still give the channel depths)")
+                               "still give the channel depths; its extent and block area must "
+                               "be the scene's)")
 
 
 @dataclass

@@ -322,3 +322,24 @@ def test_issue23_item11_reduced_method_with_mass_conserving_cavitation_is_refuse
              words="numerics.method = 'reduced': the reduced method has no cavitation")
     named = resolve(load_scene(BLOCK1, ['effects.cavitation="mass-conserving"']))
     assert named.method == "full" and "cavitation" in named.effects["method"]["reason"]
+
+
+@pytest.mark.parametrize("petsc, words", [
+    (["-ksp_type", "bogus"], "-ksp_type = 'bogus': not a PETSc type; one of bcgs, "),
+    (["-treadsim_rigid0_snes_rtol", "-1e-8"],
+     "-treadsim_rigid0_snes_rtol = -1e-08: must be a number > 0"),
+    (["-ksp_max_it", "many"], "-ksp_max_it = 'many': must be an integer >= 1"),
+])
+def test_issue23_item12_a_bad_petsc_option_after_the_dashes_is_named(tmp_path, petsc, words):
+    _refused(tmp_path, BLOCK1, "--set", "numerics.mesh_size=4", "--", *petsc, words=words)
+
+
+@pytest.mark.parametrize("command, target", [("run", BLOCK1), ("mesh", BLOCK1),
+                                             ("study", SCENES.parent / "hierarchy.toml")])
+def test_issue23_item12_an_empty_output_name_is_refused_not_the_current_folder(tmp_path,
+                                                                               command, target):
+    r = run_cli(command, target, "-o", "", cwd=tmp_path, timeout=120)
+    assert r.returncode == 2 and r.stderr.strip().splitlines() == [
+        f"treadsim {command}: error: -o '': give a folder name (an empty one would write into "
+        "the current folder; -o . says so)"], r.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -137,3 +137,13 @@ def test_plan_shows_a_free_tilt_with_its_pivot(tmp_path):
                        capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert "pivot at x = 0.0125 m" in r.stdout
+
+
+def test_issue23_item12_p2_with_cavitation_says_what_to_set_not_that_sliding_is_coming():
+    raw = _raw({}, effects={"cavitation": "mass-conserving"}, numerics={"element_degree": 2})
+    with pytest.raises(SceneError) as e:
+        refuse_not_simulated(scene_from_dict(raw))
+    assert str(e.value) == (
+        "numerics.element_degree = 2: not simulated yet with mass-conserving cavitation (its "
+        "film fraction is nodal, P1); set numerics.element_degree = 1 or effects.cavitation = "
+        "'none'")

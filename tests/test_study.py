@@ -1,6 +1,7 @@
 """Study files: expansion of sweeps, and one-line errors before any case runs."""
 
 import math
+import re
 
 import pytest
 
@@ -89,10 +90,15 @@ def test_item8_every_case_is_validated_before_the_first_runs(tmp_path, sweep, wo
     ('[[sweep]]\nkey = "fluid.viscosity"\nvalues = { log = [1e-3, 1.0, 1000] }\n'
      '[[sweep]]\nkey = "load.nominal_pressure"\nvalues = { log = [1e4, 1e5, 1000] }',
      "1,000,000 cases: at most 10,000"),
+    # issue 23 item 12: a key that is no string, a metric named twice
+    ('[[sweep]]\nkey = 5\nvalues = [1.0]',
+     'sweep[1].key = 5: must be a dotted scene path in quotes, e.g. "fluid.viscosity"'),
+    ('metrics = ["final_contact", "final_contact"]\n[[sweep]]\nkey = "fluid.viscosity"\n'
+     'values = [1.0]', "metrics = 'final_contact': repeats a metric (column final_contact)"),
 ])
 def test_bad_study_is_one_line_error_before_any_case(tmp_path, sweep, words):
     path = _write(tmp_path, BASE + sweep)
-    with pytest.raises(SceneError, match=words):
+    with pytest.raises(SceneError, match=re.escape(words)):
         load_study(path)
     out = tmp_path / "out"
     r = run_cli("study", path, "-o", out)
@@ -168,3 +174,14 @@ def test_issue23_item8_every_ready_scene_and_study_case_is_within_the_step_budge
     assert len(studies) >= 19 and len(scenes) >= 9
     for scene in scenes + cases:
         assert sum(estimated_steps(scene)) <= scene.numerics.step_budget / 10, scene.source
+
+
+@pytest.mark.parametrize("args", [["--shard="], ["--shard=", "--list"], ["--merge", "--shard="]])
+def test_issue23_item12_an_empty_shard_is_refused_not_the_whole_study(tmp_path, args):
+    path = _write(tmp_path, BASE + '[[sweep]]\nkey = "fluid.viscosity"\nvalues = [1.0, 2.0]')
+    out = tmp_path / "out"
+    r = run_cli("study", path, "-o", out, *args)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert ("--shard = '': must be I/N" in r.stderr or "--merge = True: assembles every "
+            "finished case: give it without --case, --shard" in r.stderr), r.stderr
+    assert r.stdout == "" and not out.exists()

@@ -148,3 +148,16 @@ def test_a_free_tilt_whose_pivot_separation_goes_below_zero_reports_its_mileston
             s = (level - u[i - 1]) / (u[i] - u[i - 1])
         expected = math.exp((1 - s) * math.log(t[i - 1]) + s * math.log(t[i]))
         assert summary["milestones"]["separation"][key] == pytest.approx(expected, rel=1e-12)
+
+
+def test_issue23_item12_a_pivot_offset_with_a_held_tilt_is_one_warning_line():
+    from conftest import SCENES, run_cli
+
+    block1 = SCENES / "block1.toml"
+    r = run_cli("plan", block1, "--set", 'block.pivot_offset="3 mm"')
+    assert r.returncode == 0 and r.stderr.strip().splitlines() == [
+        "treadsim plan: warning: block.pivot_offset = 0.003 m is not used: block.tilt = "
+        "'held' keeps the plate level (the pivot is a free tilt's)"], r.stderr
+    free = run_cli("plan", block1, "--set", 'block.pivot_offset="3 mm"', "--set",
+                   'block.tilt="free"')
+    assert free.returncode == 0 and free.stderr == "", free.stderr

@@ -138,17 +138,50 @@ def check_output_folder(path: Path) -> None:
         raise UserError(f"-o {path}: cannot write into {parent} ({e.strerror})") from None
 
 
+def _check_petsc_args(words: list[str]) -> None:
+    """SceneError naming the first PETSc option after ``--`` whose type PETSc does not know, or
+    whose tolerance or iteration count is no positive number (``scene._check_petsc_option``)."""
+    from .scene import _check_petsc_option
+    from .solvers.options import parse_command_line
+
+    for name, text in parse_command_line(words).items():
+        value = text
+        for kind in (int, float):
+            try:
+                value = kind(text)
+                break
+            except ValueError:
+                pass
+        _check_petsc_option(f"-{name}", name, value)
+
+
+def _warn_ignored(*scenes) -> None:
+    """On rank 0, one warning line for each field the scenes set but nothing uses
+    (``scene.ignored_fields``), each once."""
+    from .scene import ignored_fields
+
+    if _rank() == 0:
+        for line in dict.fromkeys(line for s in scenes for line in ignored_fields(s)):
+            logging.getLogger("treadsim").warning(line)
+
+
 def _run(args, petsc_args: list[str]) -> None:
     from .scene import load_scene
 
+    if getattr(args, "output", None) == "":
+        raise UserError("-o '': give a folder name (an empty one would write into the current "
+                        "folder; -o . says so)")
     if getattr(args, "output", None) and not getattr(args, "list", False):
         check_output_folder(Path(args.output))
+    _check_petsc_args(petsc_args)
 
     if args.command == "mesh":
         formats = _formats(args.format)
         from .problem import resolve
 
-        scene = resolve(load_scene(args.scene, args.set)).scene
+        scene = load_scene(args.scene, args.set)
+        _warn_ignored(scene)
+        scene = resolve(scene).scene
         from .geometry.export import mesh_command
 
         mesh_command(scene, Path(args.output), formats)
@@ -171,6 +204,8 @@ def _run(args, petsc_args: list[str]) -> None:
         elif args.scene is None:
             raise UserError("SCENE is required (a scene file), or --resume DIR")
         scene = None if args.resume else load_scene(args.scene, args.set)
+        if scene is not None:
+            _warn_ignored(scene)
         _fem()
         from .fem import MPI
         from .outputs.folder import resume_folder, run_folder
@@ -192,13 +227,16 @@ def _run(args, petsc_args: list[str]) -> None:
     elif args.command == "plan":
         from .plan import plan_command
 
-        plan_command(load_scene(args.scene, args.set))
+        scene = load_scene(args.scene, args.set)
+        _warn_ignored(scene)
+        plan_command(scene)
     elif args.command == "convergence":
+        scene = load_scene(args.scene, args.set)
+        _warn_ignored(scene)
         _fem()
         from .convergence import convergence_command
 
-        convergence_command(args.scene, load_scene(args.scene, args.set), Path(args.output),
-                            args.set)
+        convergence_command(args.scene, scene, Path(args.output), args.set)
     elif args.command == "study":
         _study(args, petsc_args)
 
@@ -207,10 +245,11 @@ def _study(args, petsc_args: list[str]) -> None:
     """``treadsim study``: the study checked, then listed, merged or run."""
     from .study import load_study, merge_study, run_study, select_cases
 
-    if args.merge and (args.case or args.shard or args.resume or args.list):
+    if args.merge and (args.case or args.shard is not None or args.resume or args.list):
         raise SceneError("--merge", True, "assembles every finished case: give it without "
                          "--case, --shard, --resume and --list")
     study = load_study(args.study)
+    _warn_ignored(*(c.scene for c in study.cases))
     selection = select_cases(study, args.case, args.shard)
     if args.list:
         if _rank() == 0:

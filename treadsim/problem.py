@@ -20,7 +20,9 @@ from .scene import Scene
 
 NOT_SIMULATED_YET = (
     ("numerics.element_degree", lambda s: s.numerics.element_degree,
-     lambda s: s.effects.cavitation == "mass-conserving" and s.numerics.element_degree != 1),
+     lambda s: s.effects.cavitation == "mass-conserving" and s.numerics.element_degree != 1,
+     "not simulated yet with mass-conserving cavitation (its film fraction is nodal, P1); "
+     "set numerics.element_degree = 1 or effects.cavitation = 'none'"),
     ("effects.cavitation", lambda s: s.effects.cavitation,
      lambda s: s.effects.cavitation == "mass-conserving" and s.fluid.model != "newtonian",
      "not simulated yet with a non-Newtonian film (fluid.model); set effects.cavitation = "
@@ -39,16 +41,14 @@ NOT_SIMULATED_YET = (
 """Scene fields that validate (their names are contracts) but whose physics the solvers do not
 have yet (issue 14; mass-conserving cavitation runs for the rigid block with P1): a run or
 plan that asks for them, or whose ``auto`` decides them, stops with one line instead of
-silently simulating something else. An entry is ``(field, its value, asked, [why])``; without
-``why`` the line says that sliding is being added."""
+silently simulating something else. An entry is ``(field, its value, asked, why)``."""
 
 
 def refuse_not_simulated(scene: Scene) -> None:
     """Raise a one-line SceneError for the first field of ``NOT_SIMULATED_YET`` the scene sets."""
-    for name, value, asked, *why in NOT_SIMULATED_YET:
+    for name, value, asked, why in NOT_SIMULATED_YET:
         if asked(scene):
-            raise SceneError(name, value(scene), why[0] if why else "not simulated yet "
-                             "(sliding is being added); leave it at its default")
+            raise SceneError(name, value(scene), why)
 
 
 @dataclass(frozen=True)

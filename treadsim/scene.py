@@ -768,6 +768,15 @@ def _check_step_budget(scene: Scene) -> None:
                      "time.end or raise numerics.step_budget")
 
 
+def ignored_fields(scene: Scene) -> list[str]:
+    """Warnings, one line each, for fields the scene sets that nothing uses."""
+    out = []
+    if scene.block.tilt == "held" and scene.block.pivot_offset != 0:
+        out.append(f"block.pivot_offset = {scene.block.pivot_offset:g} m is not used: "
+                   "block.tilt = 'held' keeps the plate level (the pivot is a free tilt's)")
+    return out
+
+
 def load_scene(path: str | Path, overrides: list[str] | tuple = ()) -> Scene:
     """Read, override (``KEY=VALUE`` strings) and validate a scene file."""
     raw = read_toml(path)

@@ -299,6 +299,9 @@ def load_study(path: str | Path) -> Study:
                 or "key" not in axis:
             raise SceneError(f"sweep[{i}]", axis, "must be a table with key, values and "
                              "optional labels")
+        if not isinstance(axis["key"], str):
+            raise SceneError(f"sweep[{i}].key", axis["key"], "must be a dotted scene path in "
+                             "quotes, e.g. \"fluid.viscosity\", or \"hierarchy.levels\"")
         _check_key_path(axis["key"], base)
         keys.append(axis["key"])
         values = _axis_values(i, axis)
@@ -333,6 +336,10 @@ def load_study(path: str | Path) -> Study:
         raise SceneError("metrics", metrics, "must be a list of strings, e.g. "
                          "[\"time_to_contact 0.9\", \"final_contact\"]")
     metrics = [_parse_metric(m) for m in metrics]
+    for k, m in enumerate(metrics):
+        if m.column in [n.column for n in metrics[:k]]:
+            raise SceneError("metrics", m.text, f"repeats a metric (column {m.column}): "
+                             "name each once")
     cases = []
     for number, combo in enumerate(combos, 1):
         case_raw = json.loads(json.dumps(base))
@@ -603,9 +610,9 @@ def select_cases(study: Study, case_ids=(), shard: str | None = None) -> list[Ca
     case of the study's order, from the I-th) name, in the study's order; None for the whole
     study. SceneError for an unknown id, or both options at once."""
     ids = [i.strip() for text in case_ids for i in text.split(",") if i.strip()]
-    if case_ids and shard:
+    if case_ids and shard is not None:
         raise SceneError("--shard", shard, "give --case or --shard, not both")
-    if shard:
+    if shard is not None:
         i, n = parse_shard(shard)
         return study.cases[i - 1::n]
     if not case_ids:

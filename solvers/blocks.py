@@ -69,14 +69,14 @@ def sliding_row(sliding: tuple[float, float, float], t: float, contact_load: flo
     ``friction_force_n`` is F_x, the force along +x (the substrate's direction) on the block:
     the contact shear ``contact_coefficient * contact_load`` plus the drag;
     ``normal_force_n`` is F_N = fluid_load + contact_load; ``friction_coefficient`` is
-    F_x / F_N (None while F_N <= 0).
+    F_x / F_N (None while F_N <= 0, and up to the start: nothing slides yet).
     """
     velocity, start, mu_contact = sliding
     normal = fluid_load + contact_load
     friction = mu_contact * contact_load + drag
     return {"sliding_distance_m": velocity * max(0.0, t - start),
             "friction_force_n": friction, "normal_force_n": normal,
-            "friction_coefficient": friction / normal if normal > 0 else None,
+            "friction_coefficient": friction / normal if normal > 0 and t > start else None,
             "min_fluid_pressure_pa": pressure_range[0],
             "max_fluid_pressure_pa": pressure_range[1],
             "cavitated_area_ratio": cavitated_area_ratio}

@@ -11,7 +11,7 @@ from sliding_cases import compliant_strip_run
 
 from treadsim.fem import MPI  # noqa: F401 - import order (treadsim.fem)
 from treadsim.outputs.run_output import (INITIAL_SLOPE_DISTANCE, STEADY_FRICTION_BAND,
-                                         friction_metrics)
+                                         STEADY_SPAN_FRACTION, friction_metrics)
 from treadsim.run import run_scene
 from treadsim.scene import scene_from_dict
 from treadsim.study import load_study
@@ -35,6 +35,24 @@ def test_the_metrics_of_a_linear_rise_to_a_plateau():
     expected = x[x >= threshold - 1e-15][0]
     assert m["distance_to_steady_friction_m"] == pytest.approx(expected, rel=1e-12)
     assert threshold <= m["distance_to_steady_friction_m"] < threshold + 1e-4
+    assert m["steady_reached"] is True
+
+
+def test_issue23_item14_a_friction_still_rising_at_the_end_has_not_reached_steady():
+    """Block1's rigid glycerol case after 10 s (studies/README.md): mu rises from 0.04 to 0.149
+    over 55 mm; within 5 % of the end value only from 48.75 mm on, the last 11 % of the slide
+    (less than STEADY_SPAN_FRACTION): not steady, no distance (it was the run's length). The
+    plateau's twin, entering the band at 30 % of the slide, is steady."""
+    from treadsim.outputs.run_output import STEADY_SPAN_FRACTION
+
+    x = np.linspace(1e-5, 0.055, 45)
+    m = friction_metrics(x.tolist(), (0.04 + 2.0 * x).tolist())
+    assert m["steady_reached"] is False and m["distance_to_steady_friction_m"] is None
+    assert m["friction_coefficient"] == pytest.approx(0.15)
+    plateau = np.minimum(0.04 + 2.0 * x, 0.04 + 2.0 * 0.3 * 0.055 / (1 - STEADY_FRICTION_BAND))
+    m = friction_metrics(x.tolist(), plateau.tolist())
+    assert m["steady_reached"] is True and 0.015 < m["distance_to_steady_friction_m"] < 0.0165
+    assert STEADY_SPAN_FRACTION == 0.25
 
 
 def test_the_metrics_of_a_short_flat_and_a_falling_run():
@@ -43,7 +61,7 @@ def test_the_metrics_of_a_short_flat_and_a_falling_run():
     friction coefficient: every metric None."""
     x = [0.0, 1e-6, 1e-3, 2e-3, 3e-3]
     m = friction_metrics(x, [0.1, 0.5, 0.5, 0.5, 0.5])
-    assert m["distance_to_steady_friction_m"] == 1e-6
+    assert m["distance_to_steady_friction_m"] == 1e-6 and m["steady_reached"] is True
     assert m["initial_friction_slope_per_m"] is None
     x = np.linspace(1e-5, 0.01, 100)
     m = friction_metrics(x.tolist(), (0.5 - 3.0 * x).tolist())
@@ -84,12 +102,13 @@ def test_a_smooth_rigid_strip_sliding_has_the_closed_form_metrics():
         (mu_of(x5) - mu_of(x1)) / (x5 - x1), rel=2e-3)
     final = mu_of(SLID)
     assert sliding["steady"]["friction_coefficient"] == pytest.approx(final, rel=1e-4)
-    # mu grows like sqrt(t): within the band from (1 - band)^2 t_end on (u0 term kept)
+    # mu grows like sqrt(t): within the band from (1 - band)^2 t_end on (u0 term kept), the
+    # last 13 % of the slide: still rising, not steady
     inv_u2 = ((1 - STEADY_FRICTION_BAND) * final * P0 / (ETA * U))**2  # 1/u^2 there
     t_star = T0 + (inv_u2 - 1.0 / U0**2) * ETA * W**2 / (2.0 * P0)
-    x_star = U * (t_star - START)
-    step = W / 20  # the samples' spacing after the onset (L / U / 20, times U)
-    assert x_star <= sliding["distance_to_steady_friction_m"] <= x_star + step * (1 + 1e-9)
+    assert 0.12 < 1 - U * (t_star - START) / SLID < STEADY_SPAN_FRACTION
+    assert sliding["steady_reached"] is False
+    assert sliding["distance_to_steady_friction_m"] is None
 
 
 def test_longer_waiting_gives_higher_break_loose_friction():
@@ -178,15 +197,21 @@ values = [20.0, 70.0]
 ''')
     out = tmp_path / "out"
     run_study(load_study(study_file), out, resume=False)
-    rows = list(csv.DictReader(open(out / "results.csv")))
+    with open(out / "results.csv") as fh:
+        rows = list(csv.DictReader(fh))
+        header = next(csv.reader(open(out / "results.csv")))
     assert [r["status"] for r in rows] == ["done", "done"]
+    at = header.index("distance_to_steady_friction_m")
+    assert header[at + 1] == "steady_reached"  # issue 23 item 14: beside the distance
     for r in rows:
         sliding = json.loads((out / "cases" / r["case_id"] / "summary.json").read_text())["sliding"]
         assert float(r["break_loose_friction"]) == sliding["break_loose_friction_coefficient"]
         assert float(r["initial_friction_slope_per_m"]) == sliding["initial_friction_slope_per_m"]
         assert float(r["steady_friction"]) == sliding["steady"]["friction_coefficient"]
-        assert float(r["distance_to_steady_friction_m"]) == \
-            sliding["distance_to_steady_friction_m"]
+        assert r["steady_reached"] == json.dumps(sliding["steady_reached"])
+        distance = sliding["distance_to_steady_friction_m"]
+        assert (distance is None) == (not sliding["steady_reached"])
+        assert r["distance_to_steady_friction_m"] == ("" if distance is None else repr(distance))
     assert float(rows[1]["break_loose_friction"]) > float(rows[0]["break_loose_friction"])
     assert (out / "friction.png").stat().st_size > 0
 

@@ -168,3 +168,30 @@ def test_the_snapshot_gap_is_u_plus_the_shape():
     gap = film.fields(None)["gap"]
     x = film.V.tabulate_dof_coordinates()[:, 0]
     assert np.allclose(gap.x.array, u + shape_height(sc.geometry, x), rtol=1e-12)
+
+
+def test_issue23_item14_no_friction_before_the_start_and_no_steady_distance_while_rising(
+        tmp_path):
+    """Block1 rigid on the tile in glycerol, 10 s wait, 55 mm at 1 mm/s (studies/README.md):
+    the friction still rises at 55 mm, so summary.json says steady_reached false and gives no
+    distance (it said 48.75 mm); friction_coefficient is empty up to the start."""
+    import csv
+    import json
+
+    from conftest import SCENES, run_cli
+
+    out = tmp_path / "out"
+    r = run_cli("run", SCENES / "protocol_block1.toml", "--set", 'fluid.viscosity="1.4 Pa*s"',
+                "-o", out)
+    assert r.returncode == 0, r.stderr
+    sliding = json.loads((out / "summary.json").read_text())["sliding"]
+    assert sliding["steady_reached"] is False
+    assert sliding["distance_to_steady_friction_m"] is None
+    assert sliding["steady"]["friction_coefficient"] == pytest.approx(0.149, rel=0.01)
+    with open(out / "timeseries.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    before = [row for row in rows if float(row["time_s"]) <= 10.0]
+    after = [row for row in rows if float(row["time_s"]) > 10.0]
+    assert before and after
+    assert all(row["friction_coefficient"] == "" for row in before)
+    assert all(float(row["friction_coefficient"]) > 0 for row in after)

@@ -91,6 +91,12 @@ class Metric:
         suffix = METRICS[self.name][1]
         return f"{self.name}{arg}" + (f"_{suffix}" if suffix else "")
 
+    @property
+    def columns(self) -> list[str]:
+        """Its results.csv columns: ``column``, and beside the distance to steady friction
+        ``steady_reached`` (true/false; the distance is empty when it is false)."""
+        return [self.column] + ["steady_reached"] * (self.name == "distance_to_steady_friction")
+
 
 @dataclass(frozen=True)
 class Labelled:
@@ -456,6 +462,8 @@ def collect_metrics(metrics: list, summary: dict, series: dict) -> dict:
             v = (summary.get("sliding") or {}).get("steady", {}).get("friction_coefficient")
         elif m.name in SLIDING_METRICS:
             v = (summary.get("sliding") or {}).get(SLIDING_METRICS[m.name])
+            if m.name == "distance_to_steady_friction":
+                out["steady_reached"] = (summary.get("sliding") or {}).get("steady_reached")
         else:
             v = summary.get("final", {}).get("contact_area_ratio")
         out[m.column] = v
@@ -470,8 +478,8 @@ def _write_results(study: Study, outdir: Path) -> list[tuple[Case, str]]:
 
     Any process may do this at any time: a rewrite that raced with a case finishing
     elsewhere may miss that case, and the next rewrite (``--merge``, the study's end) has it."""
-    columns = ["case_id", *study.columns(), *[m.column for m in study.metrics], "status",
-               "reason", "wall_time_s"]
+    columns = ["case_id", *study.columns(), *[c for m in study.metrics for c in m.columns],
+               "status", "reason", "wall_time_s"]
     rows, missing = [], []
     for case in study.cases:
         why = damage(outdir, case)
@@ -488,17 +496,24 @@ def _write_results(study: Study, outdir: Path) -> list[tuple[Case, str]]:
         w = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
         w.writeheader()
         for r in rows:
-            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in columns})
+            w.writerow({k: _cell(r.get(k)) for k in columns})
         fh.flush()
         os.fsync(fh.fileno())
     os.replace(tmp, outdir / "results.csv")
     return missing
 
 
+def _cell(value):
+    """A results.csv cell: empty for None, ``true``/``false`` as in JSON."""
+    if value is None:
+        return ""
+    return json.dumps(value) if isinstance(value, bool) else value
+
+
 def _with_metrics(study: Study, case: Case, outdir: Path, row: dict) -> dict:
     """A finished case's row, with metrics the study names but the row lacks (the study file
     gained a metric since the case ran) computed from the case's stored output, no solve."""
-    missing = [m for m in study.metrics if m.column not in row]
+    missing = [m for m in study.metrics if any(c not in row for c in m.columns)]
     folder = outdir / "cases" / case.case_id
     if missing and row.get("status") == "done":
         summary = json.loads((folder / "summary.json").read_text())
@@ -668,7 +683,7 @@ def _run_case(study: Study, case: Case, outdir: Path, comm, petsc_args) -> None:
     folder = outdir / "cases" / case.case_id
     work = Path(comm.bcast(str(folder.parent / f".{case.case_id}{PARTIAL}{_owner()}")
                           if comm.rank == 0 else None, root=0))
-    metrics = {m.column: None for m in study.metrics}
+    metrics = {c: None for m in study.metrics for c in m.columns}
     try:
         summary = run_scene(case.scene, work, comm, petsc_args, progress=False).summary
         series = read_timeseries(work / "timeseries.csv", case.scene.load.nominal_pressure)

@@ -132,8 +132,8 @@ def study_report(study, outdir: Path) -> None:
             if any(groups):
                 legend_outside(ax)
             save(fig, outdir / f"metric_{m.column}_vs_{key.replace('.', '_')}.png", dpi=110)
-    cols = ["case_id", *study.columns(), *[m.column for m in study.metrics], "status",
-            "wall_time_s"]
+    cols = ["case_id", *study.columns(), *[c for m in study.metrics for c in m.columns],
+            "status", "wall_time_s"]
     lines = [f"# {study.title}", "", f"Study file: `{study.path}`; {len(rows)} of "
              f"{len(study.cases)} cases finished, "
              f"{sum(r['status'] == 'done' for r in rows)} done, "

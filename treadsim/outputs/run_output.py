@@ -238,6 +238,9 @@ def summary(scene, closures, effects: dict, rows: list[dict], stats, status: str
 STEADY_FRICTION_BAND = 0.05
 """``distance_to_steady_friction_m``: the friction stays within this fraction of its value at
 ``time.end`` after that distance."""
+STEADY_SPAN_FRACTION = 0.25
+"""``steady_reached``: the friction stayed within the band over at least this fraction of the
+distance slid (the last quarter); a curve that enters it later is still approaching."""
 INITIAL_SLOPE_DISTANCE = 5e-3
 """``initial_friction_slope_per_m``: the sliding distance (m) over which the initial slope of
 the friction coefficient is taken (the paper's linear rise, section 4.1)."""
@@ -254,14 +257,18 @@ def friction_metrics(distance, friction) -> dict:
     - ``friction_coefficient`` (the steady value): mu at the last sample (``time.end``);
     - ``distance_to_steady_friction_m``: the sliding distance of the first sample from which
       every later sample stays within ``STEADY_FRICTION_BAND`` of that last value (x1 for a
-      run that is steady from its first sample; None without a friction coefficient).
+      run that is steady from its first sample); None without a friction coefficient, and
+      when the steady friction was not reached;
+    - ``steady_reached``: whether that stretch covers at least ``STEADY_SPAN_FRACTION`` of
+      the distance slid (None without a friction coefficient).
 
     ``distance`` (m) and ``friction`` (mu, None where F_N <= 0) are the time series' columns,
     in time order. Samples before the onset (distance 0) are ignored."""
     sliding = [(x, mu) for x, mu in zip(distance, friction) if x > 0 and mu is not None
                and math.isfinite(mu)]
     out = {"break_loose_friction_coefficient": None, "initial_friction_slope_per_m": None,
-           "friction_coefficient": None, "distance_to_steady_friction_m": None}
+           "friction_coefficient": None, "distance_to_steady_friction_m": None,
+           "steady_reached": None}
     if not sliding:
         return out
     x = np.array([s[0] for s in sliding])
@@ -269,8 +276,10 @@ def friction_metrics(distance, friction) -> dict:
     final = float(mu[-1])
     outside = np.flatnonzero(np.abs(mu - final) > STEADY_FRICTION_BAND * abs(final))
     steady_from = float(x[0] if len(outside) == 0 else x[outside[-1] + 1])
+    reached = bool(x[-1] - steady_from >= STEADY_SPAN_FRACTION * x[-1])
     out |= {"break_loose_friction_coefficient": float(mu[0]), "friction_coefficient": final,
-            "distance_to_steady_friction_m": steady_from}
+            "distance_to_steady_friction_m": steady_from if reached else None,
+            "steady_reached": reached}
     if x[-1] >= INITIAL_SLOPE_DISTANCE * (1 - 1e-9) and x[0] < INITIAL_SLOPE_DISTANCE:
         at_end = float(np.interp(INITIAL_SLOPE_DISTANCE, x, mu))
         out["initial_friction_slope_per_m"] = (at_end - mu[0]) / (INITIAL_SLOPE_DISTANCE - x[0])
@@ -280,7 +289,8 @@ def friction_metrics(distance, friction) -> dict:
 def sliding_summary(scene, rows: list[dict]) -> dict:
     """summary.json's ``sliding`` section (empty for a standing block): speed, start, the
     break-loose friction, the initial slope, the steady friction coefficient and separation
-    at ``time.end`` and the distance to steady friction (``friction_metrics``)."""
+    at ``time.end``, the distance to steady friction and whether it was reached
+    (``friction_metrics``)."""
     if not rows or "friction_coefficient" not in rows[-1]:
         return {}
     last = rows[-1]
@@ -293,7 +303,8 @@ def sliding_summary(scene, rows: list[dict]) -> dict:
                         "initial_slope_distance_m": INITIAL_SLOPE_DISTANCE,
                         "steady": {"friction_coefficient": m["friction_coefficient"],
                                    "separation_m": last["separation_m"]},
-                        "distance_to_steady_friction_m": m["distance_to_steady_friction_m"]}}
+                        "distance_to_steady_friction_m": m["distance_to_steady_friction_m"],
+                        "steady_reached": m["steady_reached"]}}
 
 
 def _nonfinite(rows: list[dict]) -> str | None:

@@ -327,8 +327,8 @@ def test_issue23_item11_reduced_method_with_mass_conserving_cavitation_is_refuse
 @pytest.mark.parametrize("petsc, words", [
     (["-ksp_type", "bogus"], "-ksp_type = 'bogus': not a PETSc type; one of bcgs, "),
     (["-treadsim_rigid0_snes_rtol", "-1e-8"],
-     "-treadsim_rigid0_snes_rtol = -1e-08: must be a number > 0"),
-    (["-ksp_max_it", "many"], "-ksp_max_it = 'many': must be an integer >= 1"),
+     "-treadsim_rigid0_snes_rtol = -1e-08: must be a number >= 0"),
+    (["-ksp_max_it", "many"], "-ksp_max_it = 'many': must be an integer >= 0"),
 ])
 def test_issue23_item12_a_bad_petsc_option_after_the_dashes_is_named(tmp_path, petsc, words):
     _refused(tmp_path, BLOCK1, "--set", "numerics.mesh_size=4", "--", *petsc, words=words)

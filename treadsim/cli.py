@@ -140,7 +140,8 @@ def check_output_folder(path: Path) -> None:
 
 def _check_petsc_args(words: list[str]) -> None:
     """SceneError naming the first PETSc option after ``--`` whose type PETSc does not know, or
-    whose tolerance or iteration count is no positive number (``scene._check_petsc_option``)."""
+    whose tolerance or iteration count is no number >= 0 (``scene._check_petsc_option``; 0
+    makes a solve fail on purpose)."""
     from .scene import _check_petsc_option
     from .solvers.options import parse_command_line
 
@@ -152,7 +153,7 @@ def _check_petsc_args(words: list[str]) -> None:
                 break
             except ValueError:
                 pass
-        _check_petsc_option(f"-{name}", name, value)
+        _check_petsc_option(f"-{name}", name, value, zero=True)
 
 
 def _warn_ignored(*scenes) -> None:

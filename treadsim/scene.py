@@ -507,9 +507,10 @@ _PETSC_TYPES = {"ksp_type": "KSP.Type", "pc_type": "PC.Type", "snes_type": "SNES
 """Option name endings whose value is a PETSc type, and the petsc4py class listing the types."""
 
 
-def _check_petsc_option(path: str, name: str, value) -> None:
+def _check_petsc_option(path: str, name: str, value, zero: bool = False) -> None:
     """SceneError for a PETSc type that PETSc does not know, or a tolerance or iteration
-    count that is not a positive number (PETSc would ignore or abort on them)."""
+    count that is not a positive number (PETSc would ignore or abort on them); ``zero``
+    allows 0 (the command line's way to make a solve fail on purpose)."""
     ending = next((e for e in _PETSC_TYPES if name == e or name.endswith("_" + e)), None)
     if ending is not None:
         from .fem import PETSc
@@ -522,11 +523,12 @@ def _check_petsc_option(path: str, name: str, value) -> None:
         if value not in known:
             raise SceneError(path, value, "not a PETSc type; one of " + ", ".join(known))
     elif re.search(r"_(rtol|atol|stol|divtol)$", name):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not value > 0:
-            raise SceneError(path, value, "must be a number > 0")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or \
+                not (value >= 0 if zero else value > 0):
+            raise SceneError(path, value, f"must be a number {'>=' if zero else '>'} 0")
     elif name.endswith("_max_it"):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-            raise SceneError(path, value, "must be an integer >= 1")
+        if isinstance(value, bool) or not isinstance(value, int) or value < (0 if zero else 1):
+            raise SceneError(path, value, f"must be an integer >= {0 if zero else 1}")
 
 
 def _load(cls, data: dict, prefix: str, base: Path | None):

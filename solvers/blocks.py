@@ -16,7 +16,8 @@ the ``FilmFields`` of its gap and pressure) and adds its own rows (for a 3D body
 displacement of the body, the gap ``h = u + d`` from its contact face), then calls
 ``setup_problem``. It implements the ``BlockModel`` methods (initial state, one step,
 save/restore, error norm; a row of the time series, the fields to snapshot, its summary facts)
-and is chosen in ``treadsim/run.py`` (``_block_model``) from the resolved ``effects.block``.
+and is one builder in ``solvers/structures.py``'s ``STRUCTURES``, chosen by the resolved
+``effects.block``.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from treadsim.fem import MPI, PETSc, dolfinx  # noqa: F401 - import order (tread
 from dolfinx.fem.petsc import NonlinearProblem, assemble_residual, assign  # noqa: E402
 
 from treadsim.physics.film import FilmFields, drain_condition  # noqa: E402
+from treadsim.physics.friction import friction  # noqa: E402
 
 from .options import FILM_SPLIT, REAL_SPLIT, SolverOptions, transient_defaults  # noqa: E402
 from .stepping import History, bdf_coefficients  # noqa: E402
@@ -56,7 +58,7 @@ SLIDING_COLUMNS = ("sliding_distance_m", "friction_force_n", "normal_force_n",
 
 def sliding_row(sliding: tuple[float, float, float], t: float, contact_load: float,
                 fluid_load: float, drag: float, pressure_range: tuple[float, float],
-                cavitated_area_ratio: float = 0.0) -> dict:
+                cavitated_area_ratio: float = 0.0, disjoining_load: float = 0.0) -> dict:
     """The ``SLIDING_COLUMNS`` of a level at time ``t`` (s).
 
     Args:
@@ -65,18 +67,19 @@ def sliding_row(sliding: tuple[float, float, float], t: float, contact_load: flo
         drag: the film's drag on the substrate, int theta eta U/h + (h/2) dp/dx dA, N: the
             block's whole horizontal fluid force (docs/sliding.md).
         pressure_range: (min, max) of the fluid pressure, Pa.
+        disjoining_load: the load a disjoining film carries, int Pi dA, N.
 
-    ``friction_force_n`` is F_x, the force along +x (the substrate's direction) on the block:
-    the contact shear ``contact_coefficient * contact_load`` plus the drag;
-    ``normal_force_n`` is F_N = fluid_load + contact_load; ``friction_coefficient`` is
-    F_x / F_N (None while F_N <= 0, and up to the start: nothing slides yet).
+    ``friction_force_n`` is F_x, the force along +x (the substrate's direction) on the block
+    (``physics.friction.friction``); ``normal_force_n`` is F_N = fluid_load + contact_load +
+    disjoining_load; ``friction_coefficient`` is F_x / F_N (None while F_N <= 0, and up to
+    the start: nothing slides yet).
     """
     velocity, start, mu_contact = sliding
-    normal = fluid_load + contact_load
-    friction = mu_contact * contact_load + drag
+    normal = fluid_load + contact_load + disjoining_load
+    force = friction(contact_load, drag, mu_contact)
     return {"sliding_distance_m": velocity * max(0.0, t - start),
-            "friction_force_n": friction, "normal_force_n": normal,
-            "friction_coefficient": friction / normal if normal > 0 and t > start else None,
+            "friction_force_n": force, "normal_force_n": normal,
+            "friction_coefficient": force / normal if normal > 0 and t > start else None,
             "min_fluid_pressure_pa": pressure_range[0],
             "max_fluid_pressure_pa": pressure_range[1],
             "cavitated_area_ratio": cavitated_area_ratio}
@@ -221,6 +224,21 @@ class Reported(Protocol):
     def facts(self) -> dict:
         """The method's own numbers for summary.json, as ``{section: {...}}`` (may be empty)."""
 
+    def structure_numbers(self) -> dict:
+        """Numbers the built structure adds to its effect's ``numbers`` in summary.json (a
+        compliant layer's blocks and moduli; may be empty)."""
+
+    def given_options(self) -> dict | None:
+        """The PETSc options the method's solver was given (summary.json's provenance)."""
+
+    profile: tuple | None
+    """``(axis label, log scale)`` of the centre-line profiles of ``sample`` (None: none)."""
+    line_samples: object
+    """None, or a method ``(points) -> {column: values}`` of ``centre_line.csv``."""
+
+    def body_field_spaces(self) -> dict:
+        """Name -> function space of a 3D body's snapshot fields (``body.bp``; may be empty)."""
+
     def close(self) -> None:
         """Free the method's PETSc objects now, on every rank at once (the run driver's last
         call: a MUMPS factor's destruction is collective)."""
@@ -252,6 +270,17 @@ class FilmBlock:
     snapshot_name = "pressure"
     profile: tuple | None = None
     """``(axis label, log scale)`` of the centre-line profiles of ``sample`` (None: none)."""
+    line_samples = None
+    """``centre_line.csv``'s columns (the elastic block's method); None: no such file."""
+
+    def structure_numbers(self) -> dict:
+        return {}
+
+    def given_options(self) -> dict | None:
+        return self._options.given
+
+    def body_field_spaces(self) -> dict:
+        return {}
 
     def film_fields(self, flow_factor, cavitating: bool) -> FilmFields:
         """The film's ``FilmFields`` from the block's gap ``self.gap`` (m), pressure

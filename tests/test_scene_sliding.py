@@ -139,6 +139,20 @@ def test_plan_shows_a_free_tilt_with_its_pivot(tmp_path):
     assert "pivot at x = 0.0125 m" in r.stdout
 
 
+def test_a_sliding_distance_sets_the_end_of_the_run():
+    s = scene_from_dict(_raw(sliding={"velocity": "1 mm/s", "start": "60 s",
+                                      "distance": "55 mm"}))
+    assert s.time.end == pytest.approx(60.0 + 55.0)
+    with pytest.raises(SceneError, match="sliding.distance.*give one of"):
+        scene_from_dict(_raw(sliding={"velocity": "1 mm/s", "distance": "55 mm"},
+                             time={"end": "100 s"}))
+    with pytest.raises(SceneError, match="sliding.distance.*velocity > 0"):
+        scene_from_dict(_raw(sliding={"distance": "55 mm"}))
+    with pytest.raises(SceneError, match=r"time.outputs\[1\]"):  # checked against the new end
+        scene_from_dict(_raw(sliding={"velocity": "1 mm/s", "distance": "5 mm"},
+                             time={"outputs": ["10 s"]}))
+
+
 def test_issue23_item12_p2_with_cavitation_says_what_to_set_not_that_sliding_is_coming():
     raw = _raw({}, effects={"cavitation": "mass-conserving"}, numerics={"element_degree": 2})
     with pytest.raises(SceneError) as e:

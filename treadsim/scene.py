@@ -97,9 +97,25 @@ class Level:
 
 
 SHAPE_KINDS = ("flat", "tilt", "tilt-flat", "step", "crown")
-SHAPED_GEOMETRIES = ("rectangle", "blocks", "disc")
-"""Geometry kinds whose blocks can carry a shaped lower surface (a block's x extent is
-``length``, or the diameter of a disc)."""
+SHAPED_GEOMETRIES = {
+    "rectangle": lambda g: [(0.0, g.length)],
+    "blocks": lambda g: [(i * (g.length + (g.gap or 0.0)), i * (g.length + (g.gap or 0.0))
+                          + g.length) for i in range(g.count)],
+    "disc": lambda g: [(-g.radius, g.radius)],
+}
+"""Geometry kinds whose blocks can carry a shaped lower surface and slide, with the x
+intervals ``(x0, x1)`` (m) of their blocks in the mesh's coordinates (rectangle and blocks
+start at x = 0, a disc is centred at the origin): part of the schema, as ``GEOMETRY_FIELDS``
+(the layouts of geometry/kinds.py build the same blocks)."""
+
+
+def block_extents(geometry) -> list[tuple[float, float]]:
+    """The x intervals ``(x0, x1)`` of the pad's blocks (m), for a kind of
+    ``SHAPED_GEOMETRIES`` (ValueError for another)."""
+    extents = SHAPED_GEOMETRIES.get(geometry.kind)
+    if extents is None:
+        raise ValueError(f"geometry.kind = {geometry.kind!r} has no shaped blocks")
+    return extents(geometry)
 
 
 @dataclass
@@ -268,6 +284,36 @@ FLUID_FIELDS = {
 ``cavitation_pressure`` (which every model takes)."""
 
 
+INTERFACE_MODELS = ("none", "van-der-waals", "exponential")
+"""The disjoining-pressure laws of ``[interface] model`` (treadsim/physics/interface.py)."""
+
+
+@dataclass
+class Interface:
+    model: str = _f("choice", "none", choices=INTERFACE_MODELS,
+                    doc="disjoining pressure of a thin film, carried beside p_cont: none | "
+                        "van-der-waals (hamaker_constant) | exponential (pressure_scale, "
+                        "decay_length); docs/model.md")
+    hamaker_constant: float | None = _f("energy", None, lo=-1e-17, lo_open=False, hi=1e-17,
+                                        doc="van-der-waals: A_H of Pi = A_H / (6 pi h^3), J "
+                                            "(> 0: a wetting film that stops at "
+                                            "(A_H / (6 pi p0))^(1/3); < 0: it dewets); not 0")
+    pressure_scale: float | None = _f("pressure", None, lo=0,
+                                      doc="exponential: P_s of Pi = P_s exp(-h / decay_length), "
+                                          "Pa")
+    decay_length: float | None = _f("length", None, lo=0, hi=1e-6,
+                                    doc="exponential: the decay length, m (hydration forces: "
+                                        "0.2-1 nm)")
+
+
+INTERFACE_FIELDS = {
+    "none": (set(), set()),
+    "van-der-waals": ({"hamaker_constant"}, set()),
+    "exponential": ({"pressure_scale", "decay_length"}, set()),
+}
+"""interface model -> (required fields, optional fields) besides ``model``."""
+
+
 @dataclass
 class Load:
     nominal_pressure: float = _f("pressure", 0.16e6, lo=0,
@@ -299,6 +345,9 @@ class Sliding:
     start: float = _f("time", 0.0, lo=0, lo_open=False, hi=MAX_TIME,
                       doc="waiting time before sliding begins, s; the block only squeezes "
                           "before it, and the steps hit it exactly")
+    distance: float | None = _f("length", None, lo=0,
+                                doc="the slide after start, m: time.end = start + distance / "
+                                    "velocity (then leave time.end out)")
 
 
 @dataclass
@@ -373,6 +422,7 @@ class Scene:
     rubber: Rubber = _f("section:Rubber", Rubber)
     surface: Surface = _f("section:Surface", Surface)
     fluid: Fluid = _f("section:Fluid", Fluid)
+    interface: Interface = _f("section:Interface", Interface)
     load: Load = _f("section:Load", Load)
     block: Block = _f("section:Block", Block)
     sliding: Sliding = _f("section:Sliding", Sliding)
@@ -389,8 +439,8 @@ class Scene:
         return d
 
 
-_SECTIONS = {c.__name__: c for c in (Level, Shape, Geometry, Rubber, Surface, Fluid, Load,
-                                      Block, Sliding, Friction, Time, Effects, Numerics)}
+_SECTIONS = {c.__name__: c for c in (Level, Shape, Geometry, Rubber, Surface, Fluid, Interface,
+                                      Load, Block, Sliding, Friction, Time, Effects, Numerics)}
 
 
 def _range_text(m) -> str:
@@ -560,6 +610,11 @@ def _load(cls, data: dict, prefix: str, base: Path | None):
     elif cls is Fluid:
         _check_kind_fields(prefix, obj.model, set(data) - {"cavitation_pressure"},
                            FLUID_FIELDS)
+    elif cls is Interface:
+        _check_kind_fields(prefix, obj.model, set(data), INTERFACE_FIELDS)
+        if obj.hamaker_constant == 0:
+            raise SceneError(f"{prefix}.hamaker_constant", 0.0, "must not be 0 (no film force: "
+                             "use interface.model = 'none')")
     return obj
 
 
@@ -626,7 +681,8 @@ def _check_shape_fits(g: Geometry, prefix: str):
     if g.kind not in SHAPED_GEOMETRIES:
         raise SceneError(f"{where}.kind", shape.kind, "needs geometry.kind = "
                          + " | ".join(SHAPED_GEOMETRIES) + f" (not {g.kind!r})")
-    block_length = 2 * g.radius if g.kind == "disc" else g.length
+    (x0, x1), *_ = block_extents(g)
+    block_length = x1 - x0
     for name in ("flat_length", "step_length"):
         value = getattr(shape, name)
         if value is not None and value >= block_length:
@@ -725,12 +781,27 @@ def scene_from_dict(raw: dict, base: Path | None = None, source: str | None = No
     if "geometry" not in raw:
         raise SceneError("geometry", None, "is required: a [geometry] table")
     scene = _load(Scene, raw, "", base)
+    if scene.sliding.distance is not None:
+        _end_from_distance(scene, raw)
     if scene.sliding.velocity > 0 and scene.sliding.start >= scene.time.end:
         raise SceneError("sliding.start", scene.sliding.start,
                          f"must be < time.end ({scene.time.end:g} s) when sliding.velocity > 0")
     _check_step_budget(scene)
     scene.source = source
     return scene
+
+
+def _end_from_distance(scene: Scene, raw: dict) -> None:
+    """``time.end = sliding.start + sliding.distance / sliding.velocity`` (s), checked as a
+    given ``time.end`` is."""
+    sliding = scene.sliding
+    if sliding.velocity == 0:
+        raise SceneError("sliding.distance", sliding.distance, "needs sliding.velocity > 0")
+    if isinstance(raw.get("time"), dict) and "end" in raw["time"]:
+        raise SceneError("sliding.distance", sliding.distance, "sets time.end = start + "
+                         "distance / velocity: give one of sliding.distance and time.end")
+    scene.time.end = sliding.start + sliding.distance / sliding.velocity
+    _check_time(scene.time, "time")
 
 
 def estimated_steps(scene: Scene) -> tuple[float, float]:
@@ -755,14 +826,17 @@ def _check_step_budget(scene: Scene) -> None:
     if squeeze + slide <= budget:
         return
     if slide > squeeze:
-        g = scene.geometry
+        g, sliding = scene.geometry, scene.sliding
         what = ("geometry.length" if g.length is not None else "geometry.radius")
-        raise SceneError("sliding.velocity", scene.sliding.velocity,
+        field, value, cure = ("sliding.velocity", sliding.velocity, "sliding.velocity or "
+                              "time.end") if sliding.distance is None else \
+            ("sliding.distance", sliding.distance, "sliding.distance")
+        raise SceneError(field, value,
                          f"~{squeeze + slide:.3g} time steps > numerics.step_budget = "
                          f"{budget:,}: {STEPS_PER_SLIDING_LENGTH} per block length slid, "
                          f"sliding.velocity x (time.end - sliding.start) / {what} = "
-                         f"{slide / STEPS_PER_SLIDING_LENGTH:.3g} lengths; lower "
-                         "sliding.velocity or time.end, or raise numerics.step_budget")
+                         f"{slide / STEPS_PER_SLIDING_LENGTH:.3g} lengths; lower {cure}, or "
+                         "raise numerics.step_budget")
     raise SceneError("time.end", scene.time.end,
                      f"~{squeeze + slide:.3g} time steps > numerics.step_budget = {budget:,}: "
                      f"{STEPS_PER_DECADE} per decade of time.end / time.start "
@@ -797,7 +871,8 @@ def reference_markdown() -> str:
              "`\"1e4 1/m\"`) are accepted; nothing in them is evaluated. `time.outputs` lie within",
              "`[time.start, time.end]`. Every study case is checked before the first one runs.", ""]
     tables = [("geometry", Geometry), ("geometry.levels", Level), ("geometry.shape", Shape),
-              ("rubber", Rubber), ("surface", Surface), ("fluid", Fluid), ("load", Load),
+              ("rubber", Rubber), ("surface", Surface), ("fluid", Fluid),
+              ("interface", Interface), ("load", Load),
               ("block", Block), ("sliding", Sliding), ("friction", Friction), ("time", Time),
               ("effects", Effects), ("numerics", Numerics)]
     for name, cls in tables:
@@ -832,6 +907,9 @@ def reference_markdown() -> str:
               "takes `cavitation_pressure`):", ""]
     lines += [f"- `{k}`: {', '.join(sorted(r)) or '-'}; {', '.join(sorted(o)) or '-'}"
               for k, (r, o) in FLUID_FIELDS.items()]
+    lines += ["", "Which interface fields each model takes (required; optional):", ""]
+    lines += [f"- `{k}`: {', '.join(sorted(r)) or '-'}; {', '.join(sorted(o)) or '-'}"
+              for k, (r, o) in INTERFACE_FIELDS.items()]
     return "\n".join(lines) + "\n"
 
 

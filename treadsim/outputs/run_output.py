@@ -75,17 +75,17 @@ class RunOutput:
                                      self.columns)
         self.snapshots = Snapshots(outdir, block.snapshot_name, block.field_spaces()) \
             if outdir else None
-        body = getattr(block, "body_field_spaces", None)
-        self.body_snapshots = Snapshots(outdir, BODY_SNAPSHOT, body()) \
+        body = block.body_field_spaces()
+        self.body_snapshots = Snapshots(outdir, BODY_SNAPSHOT, body) \
             if outdir and body else None
         t0, t_end = time_span
-        self.profile_block = block if getattr(block, "profile", None) and outdir else None
+        self.profile_block = block if block.profile and outdir else None
         if self.profile_block:
             self.line = block.centre_line()
             self.profile_times = sorted(set(np.geomspace(t0, t_end, PROFILE_TIMES).tolist())
                                         | {t for t in outputs if t0 < t <= t_end})
             self.profiles: list = []
-            self.line_samples = getattr(block, "line_samples", None)
+            self.line_samples = block.line_samples
             self.line_columns: list = []
         self.bar = Progress(comm, t0, t_end) if progress and comm.rank == 0 else None
         self.kept = 0
@@ -355,17 +355,22 @@ def separation_crossing_time(times, separations, level: float) -> float | None:
 
 
 def equilibrium(closures, p0: float) -> dict | None:
-    """The squeezed-out state, where the asperities carry the whole load: separation (m)
-    from ``p_cont(u) = p0``, its A/A0 (None without an area) and its load share (1); None
-    without a contact law."""
+    """The squeezed-out state, where the asperities (and a disjoining film) carry the whole
+    load: separation (m) from ``p_cont(u) + Pi(u) = p0``, its A/A0 (None without an area)
+    and the asperities' share of the load; None where no such state exists (no contact law
+    and no repulsive film)."""
     from ..physics.closures import equilibrium_separation
 
-    if closures.contact_choice == "none":
+    if not closures.has_normal_stress():
         return None
-    u_eq = equilibrium_separation(closures.contact_pressure, p0)
+    u_eq = equilibrium_separation(closures.normal_stress, p0)
+    if u_eq is None:
+        return None
     area = closures.contact_area_ratio([u_eq])
+    share = 1.0 if closures.interface is None else \
+        float(closures.contact_pressure([u_eq])[0]) / p0
     return {"separation_m": u_eq, "contact_area_ratio": None if area is None else float(area[0]),
-            "contact_load_share": 1.0}
+            "contact_load_share": share}
 
 
 def milestones(rows: list[dict], separations: list[float], has_area: bool,

@@ -834,12 +834,13 @@ def merge_study(study: Study, outdir: Path) -> list[tuple[Case, str]]:
 def study(spec: Study, outdir: str | Path, resume: bool = False, petsc_args=()) -> list[dict]:
     """Run ``spec`` (``treadsim.load_study``) into ``outdir`` from Python, as ``treadsim study``
     does (over MPI.COMM_WORLD; ``resume`` finishes a stopped one), and return results.csv's
-    rows: one dict per finished case, column -> value (numbers as floats, text as text, an
-    empty cell as None)."""
+    rows: one dict per finished case, column -> value (numbers as floats, ``true``/``false``
+    as booleans, text as text, an empty cell as None)."""
     outdir = Path(outdir)
     run_study(spec, outdir, resume, list(petsc_args))
+    cells = {"": None, "true": True, "false": False}
     with open(outdir / "results.csv", newline="") as fh:
-        return [{k: (None if v == "" else _number_or_text(v)) for k, v in row.items()}
+        return [{k: cells[v] if v in cells else _number_or_text(v) for k, v in row.items()}
                 for row in csv.DictReader(fh)]
 
 

@@ -120,9 +120,10 @@ def main():
               + (f", coupling {coupling['coupling_iterations']} iterations over {len(rows)} "
                  f"levels (max {coupling['max_coupling_iterations']}, back-offs "
                  f"{coupling['coupling_backoffs']})" if coupling else ""))
+        steady = m["distance_to_steady_friction_m"]
         print(f"  friction: break-loose {m['break_loose_friction_coefficient']:.4g}, at "
               f"{sliding[-1][0] * 1e3:.0f} mm {m['friction_coefficient']:.4g}, distance to steady "
-              f"{m['distance_to_steady_friction_m'] * 1e3:.3g} mm (paper "
+              + (f"{steady * 1e3:.3g} mm" if m["steady_reached"] else "not reached") + " (paper "
               f"{PAPER_DISTANCE[args.block] * 1e3:.0f} mm); lowest fluid pressure "
               f"{low[2] / 1e3:.4g} kPa at x = {low[3] * 1e3:.3g} mm, slid {low[0] * 1e3:.3g} mm")
         for d, (x, p, u) in sorted(profiles.items()):

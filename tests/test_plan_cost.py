@@ -36,6 +36,7 @@ def _cpu_seconds(args: list, env: dict) -> float:
 
 @pytest.mark.parametrize("scene,sets", CASES,
                          ids=["block1", "block1-full", "grooves3", "block1-elastic"])
+@pytest.mark.slow
 def test_plan_estimate_is_within_2x_of_the_runs_cpu_time(tmp_path, scene, sets):
     env = dict(os.environ, TREADSIM_MESH_CACHE=str(tmp_path / "meshes"), OMP_NUM_THREADS="1")
     given = [w for s in sets for w in ("--set", s)]

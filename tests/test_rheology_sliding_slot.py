@@ -17,7 +17,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import root
 
 from treadsim.fem import MPI
-from treadsim.physics.rheology import FlowLaw, sliding_slot
+from treadsim.physics.rheology import FlowLaw, HerschelBulkley, Newtonian, PowerLaw, sliding_slot
 from treadsim.run import run_scene
 from treadsim.scene import load_scene, scene_from_dict
 
@@ -61,10 +61,10 @@ def shot_flow(law, gradient, speed, guess):
     return found.x, shoot(law, gradient, speed, found.x)[1]
 
 
-POWER_04 = FlowLaw("power-law", 10.0, 0.4)
-POWER_16 = FlowLaw("power-law", 0.5, 1.6)
-BINGHAM = FlowLaw("herschel-bulkley", 1.0, 1.0, 100.0)
-HB = FlowLaw("herschel-bulkley", 8.0, 0.5, 30.0)
+POWER_04 = PowerLaw(10.0, 0.4)
+POWER_16 = PowerLaw(0.5, 1.6)
+BINGHAM = HerschelBulkley(1.0, 1.0, 100.0)
+HB = HerschelBulkley(8.0, 0.5, 30.0)
 CASES = {  # law, G (Pa/m), U (m/s): along, against and across the sliding
     "n=0.4 along": (POWER_04, [1e7, 0.0], [1e-3, 0.0]),
     "n=0.4 against": (POWER_04, [-1e7, 0.0], [1e-3, 0.0]),
@@ -106,7 +106,7 @@ def test_sliding_yields_a_stalled_bingham_film():
 
 
 def test_a_newtonian_slot_is_poiseuille_plus_couette_to_round_off():
-    law = FlowLaw("newtonian", 1.4)
+    law = Newtonian(1.4)
     gradient, speed = np.array([[1e7, 3e6], [-2e7, 0.0]]), np.array([[1e-3, 0.0], [2e-4, 1e-4]])
     flow = sliding_slot(law, np.full(2, H), gradient, speed)
     assert flow.flux == pytest.approx(speed * H / 2 - gradient * H**3 / (12 * 1.4), rel=1e-13)
@@ -175,6 +175,7 @@ def squeezed_as_newtonian(series, rel):
     return waited, h[-1]
 
 
+@pytest.mark.slow
 def test_sliding_squeezes_a_stalled_bingham_strip_as_a_newtonian_one():
     """A rigid flat strip drained at x = +-w/2 stalls near ``h_stall = tau_y w / (2 p0)`` = 50 um
     while it waits. Sliding at U with ``mu_p U / h`` above the pressure flow's largest wall
@@ -190,6 +191,7 @@ def test_sliding_squeezes_a_stalled_bingham_strip_as_a_newtonian_one():
         (TAU_Y + MU * SPEED / end) * area, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_the_compliant_layer_takes_the_coupled_law_and_is_the_rigid_strip_when_stiff():
     """The compliant layer's rows take the same coupled term (at their vertex quadrature):
     with its moduli scaled by 1e6 the sliding strip squeezes as the rigid closed form."""
@@ -200,6 +202,7 @@ def test_the_compliant_layer_takes_the_coupled_law_and_is_the_rigid_strip_when_s
     squeezed_as_newtonian(result.series, rel=3e-3)
 
 
+@pytest.mark.slow
 def test_a_stalled_paste_on_the_compliant_layer_drags_as_its_plane_couette_flow():
     """Block1 (25 x 50 mm) on the compliant layer in a 3 kPa paste: the wait leaves a stalled
     film of ~76 um, pressed into contact at the drained edges, where the gap spans decades in
@@ -224,6 +227,7 @@ def test_a_stalled_paste_on_the_compliant_layer_drags_as_its_plane_couette_flow(
     assert drag[sliding] == pytest.approx((tau_y + K * (U / u[sliding]) ** n) * area, rel=0.2)
 
 
+@pytest.mark.slow
 def test_a_stiff_mud_on_a_compliant_block_solves_every_sliding_step():
     """One 6.25 mm block of the mud fit's hard case (studies/sliding_mud_fit.toml: compliant,
     tau_y = 300 Pa, K = 1 Pa s^n, n = 0.4), 10 s of waiting, then 0.6 s of sliding: where the

@@ -1,15 +1,17 @@
 """Block models: what a block over the film is, as the time loop and the run driver see it.
 
 A block model couples the film rows (``treadsim/physics/film.py``) with its own structure
-rows, and solves one time level at a time. Two exist: the rigid plate (``rigid.RigidFilm``:
-one separation u for the whole block, a force balance) and the Winkler layer
+rows, and solves one time level at a time. Three exist: the rigid plate (``rigid.RigidFilm``:
+one separation u for the whole block, a force balance), the Winkler layer
 (``compliant.CompliantFilm``: a nodal separation field, a layer balance per node and a plate
-stress). ``BlockModel`` is the protocol both implement: its ``SteppedState`` half is what the
-one time loop (``integrate.integrate``) uses, its ``Reported`` half what the run driver
+stress) and the 3D elastic body on it (``elastic_film.ElasticFilm``). Mass-conserving
+cavitation is a part each of them builds (``cavitation.Cavitation``). ``BlockModel`` is the
+protocol they implement: its ``SteppedState`` half is what the one time loop
+(``integrate.integrate``) uses, its ``Reported`` half what the run driver
 (``treadsim/run.py``) and the writer (``treadsim/outputs/run_output.py``) use. ``FilmBlock``
-holds what the two share (the drains, the SNES with its options, the consistent outflow).
+holds what they share (the drains, the SNES with its options, the consistent outflow).
 
-Where to add a block model (e.g. a 3D elastic body, issue 17): a class deriving from
+Where to add a block model: a class deriving from
 ``FilmBlock`` that builds its unknowns, writes its film rows from ``treadsim/physics/film.py``
 (``storage(dh/dtau, v) + t * transport(fluxes, v)``, the fluxes from ``flux_terms`` applied to
 the ``FilmFields`` of its gap and pressure) and adds its own rows (for a 3D body: the
@@ -22,12 +24,14 @@ and is one builder in ``solvers/structures.py``'s ``STRUCTURES``, chosen by the 
 
 from __future__ import annotations
 
+import math
 import weakref
 from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 
+from treadsim import interrupt
 from treadsim.fem import MPI, PETSc, dolfinx  # noqa: F401 - import order (treadsim.fem)
 
 from dolfinx.fem.petsc import NonlinearProblem, assemble_residual, assign  # noqa: E402
@@ -35,7 +39,8 @@ from dolfinx.fem.petsc import NonlinearProblem, assemble_residual, assign  # noq
 from treadsim.physics.film import FilmFields, drain_condition  # noqa: E402
 from treadsim.physics.friction import friction  # noqa: E402
 
-from .options import FILM_SPLIT, REAL_SPLIT, SolverOptions, transient_defaults  # noqa: E402
+from .options import (AFTER_FAILED_FACTOR, FILM_SPLIT, REAL_SPLIT, SolverOptions,  # noqa: E402
+                      transient_defaults)
 from .stepping import History, bdf_coefficients  # noqa: E402
 
 
@@ -92,12 +97,13 @@ block attribute: the accepted levels' nodal theta with their gap above ``h_s + d
 number or a nodal array), newest last, at most three, and the t0 level until it is accepted.
 A block model starts it at t0 (``fraction_start``), asks ``fraction_rest`` before each solve
 and ``fraction_accept``s each accepted level; the weights are the integrator's (those of the
-same accepted log times), checked against the step's ``a0``."""
+same accepted log times, each ``ln t`` of its level's time as the integrator keeps them, so
+equal to the bit), checked against the step's ``a0``."""
 
 
 def fraction_start(t0: float = 1.0, gap=None) -> tuple:
     """No level yet; the first one (accepted next) at ``t0`` (s) with ``gap`` (None: none)."""
-    return (History(), [], None if gap is None else (float(np.log(t0)), gap))
+    return (History(), [], None if gap is None else (math.log(t0), gap))
 
 
 def fraction_rest(levels: tuple, t: float, a0: float, theta: np.ndarray, gap_before) -> tuple:
@@ -108,7 +114,7 @@ def fraction_rest(levels: tuple, t: float, a0: float, theta: np.ndarray, gap_bef
     if not stored:
         c, stored = [a0, -a0], [(theta.copy(), gap_before)]
     else:
-        c, _ = bdf_coefficients(times, np.log(t) - times.tau[-1])
+        c, _ = bdf_coefficients(times, math.log(t) - times.tau[-1])
         if not np.isclose(c[0], a0, rtol=1e-9):
             raise RuntimeError(f"theta's BDF weight {c[0]:g} is not the step's {a0:g}")
     newest_first = stored[::-1]
@@ -119,7 +125,7 @@ def fraction_rest(levels: tuple, t: float, a0: float, theta: np.ndarray, gap_bef
 def fraction_accept(levels: tuple, t: float, theta: np.ndarray, gap) -> tuple:
     """The levels with an accepted one at ``t`` (s) added (the pending t0 level first)."""
     times, stored, pending = levels
-    tau, gap = pending or (float(np.log(t)), gap)
+    tau, gap = pending or (math.log(t), gap)
     times.push(tau, 0.0)
     return (times, (stored + [(theta.copy(), gap)])[-3:], None)
 
@@ -282,15 +288,16 @@ class FilmBlock:
     def body_field_spaces(self) -> dict:
         return {}
 
-    def film_fields(self, flow_factor, cavitating: bool) -> FilmFields:
+    def film_fields(self, flow_factor, cavitation) -> FilmFields:
         """The film's ``FilmFields`` from the block's gap ``self.gap`` (m), pressure
-        ``p0 P`` (Pa), ``flow_factor``, viscosity, time, regularization and, when
-        ``cavitating``, the fluid fraction ``self.Theta`` with the cells' streamwise size."""
+        ``p0 P`` (Pa), ``flow_factor``, viscosity, time, regularization and, with the
+        ``cavitation`` part (``cavitation.Cavitation``; None: a full film), its fluid fraction
+        with the cells' streamwise size."""
         return FilmFields(gap=self.gap, pressure=self.p0 * self.P, flow_factor=flow_factor,
                           viscosity=self.eta, time=self.t, regularization=self.regularization,
-                          fraction=self.Theta if cavitating else None,
-                          streamwise_size=streamwise_size(self.pad.mesh) if cavitating
-                          else None)
+                          fraction=None if cavitation is None else cavitation.theta,
+                          streamwise_size=None if cavitation is None
+                          else streamwise_size(self.pad.mesh))
 
     def setup_problem(self, forms, unknowns, pressure_space, name: str, options: dict,
                       scene_options: dict | None, command_line: list[str], reals=(),
@@ -356,7 +363,8 @@ class FilmBlock:
 
     def close(self) -> None:
         """Destroy the SNES, its matrix and vectors and the film's own vectors and index sets
-        (collective: a MUMPS factor)."""
+        (collective: a MUMPS factor); remove its options (reinstated after a failed solve)."""
+        self._options.release(self.comm)
         p = self.problem
         for obj in (p.solver, p.A, p.b, p.x, p.P_mat, self._film_vec,
                     *getattr(self, "_splits", ())):
@@ -364,6 +372,8 @@ class FilmBlock:
                 obj.destroy()
 
     def _residual(self, snes, x, b):
+        if signum := interrupt.signalled(self.comm):  # end the solve here, on every rank
+            raise interrupt.Interrupted(signum)  # at once (_snes_once raises it outside PETSc)
         dolfinx.la.petsc._ghost_update(x, PETSc.InsertMode.INSERT, PETSc.ScatterMode.FORWARD)
         assign(x, self.unknowns)
         self._update_closures()
@@ -415,14 +425,21 @@ class FilmBlock:
 
     def _snes_once(self) -> tuple[int, int, int, float]:
         snes = self.problem.solver
+        reset = False
         try:
             self.problem.solve()
             reason = snes.getConvergedReason()
         except PETSc.Error:  # a failed factorization (the next solve factors afresh), or
             reason = -100      # a Krylov solve that did not converge
-            if self.linear_solver == "direct":  # (PCReset of a field split after a failed
-                snes.getKSP().getPC().reset()   # solve crashes in PETSc 3.25's VecDestroy)
-        self._options.release(self.comm)
+            reset = self.linear_solver == "direct"  # (PCReset of a field split after a
+            if reset:                                # failed solve crashes in PETSc 3.25's
+                snes.getKSP().getPC().reset()        # VecDestroy)
+        if reset:  # the next solve's new factor reads its options (mat_mumps_icntl_14) from
+            self._options.reinstate(AFTER_FAILED_FACTOR)  # the database: without them a
+        else:  # factorization that needs them failed on every later solve
+            self._options.release(self.comm)
+        if signum := interrupt.signalled(self.comm):  # its residual ended the solve: raise
+            raise interrupt.Interrupted(signum)       # it here, outside PETSc
         norm = float(snes.getFunctionNorm())
         if reason == PETSc.SNES.ConvergedReason.CONVERGED_SNORM_RELATIVE and stalled(snes, norm):
             reason = PETSc.SNES.ConvergedReason.DIVERGED_LINE_SEARCH

@@ -77,11 +77,12 @@ class RunOutput:
         self.table = TimeseriesTable(outdir / "timeseries.csv" if outdir else None, comm,
                                      self.columns)
         drawn = outdir is not None and not minimal
+        snapped = drawn and len(outputs) > 0  # no empty snapshot file without output times
         self.snapshots = Snapshots(outdir, block.snapshot_name, block.field_spaces()) \
-            if drawn else None
+            if snapped else None
         body = block.body_field_spaces()
         self.body_snapshots = Snapshots(outdir, BODY_SNAPSHOT, body) \
-            if drawn and body else None
+            if snapped and body else None
         t0, t_end = time_span
         self.profile_block = block if block.profile and drawn else None
         if self.profile_block:
@@ -376,8 +377,11 @@ def equilibrium(closures, p0: float) -> dict | None:
     area = closures.contact_area_ratio([u_eq])
     share = 1.0 if closures.interface is None else \
         float(closures.contact_pressure([u_eq])[0]) / p0
-    return {"separation_m": u_eq, "contact_area_ratio": None if area is None else float(area[0]),
-            "contact_load_share": share}
+    state = {"separation_m": u_eq, "contact_area_ratio": None if area is None else float(area[0]),
+             "contact_load_share": share}
+    if closures.interface is not None:  # the rest of the load: the disjoining film's
+        state["disjoining_load_share"] = 1.0 - share
+    return state
 
 
 def milestones(rows: list[dict], separations: list[float], has_area: bool,
@@ -397,8 +401,8 @@ def milestones(rows: list[dict], separations: list[float], has_area: bool,
                 for f in CONTACT_FRACTIONS}
 
     out = {"separation": sep, "contact_fraction_of_final": fractions_of(contact[-1])}
-    if equilibrium_state is not None:
-        key = "contact_area_ratio" if has_area else "contact_load_share"
+    key = "contact_area_ratio" if has_area else "contact_load_share"
+    if equilibrium_state is not None and equilibrium_state[key]:  # some contact to reach
         out["contact_fraction_of_equilibrium"] = fractions_of(equilibrium_state[key])
     return out
 
@@ -534,8 +538,15 @@ def profile_plot(path: Path, x: np.ndarray, profiles: list, label: str = "separa
 
     fig, ax = figure((7, 4))
     cmap = colormaps["viridis"]
+    scale = 1.0
+    if label.endswith("(Pa)"):  # pressures in kPa or MPa
+        top = max((float(np.nanmax(np.abs(u))) for _, u in profiles if np.isfinite(u).any()),
+                  default=0.0)
+        scale, unit = (1e6, "MPa") if top >= 1e6 else (1e3, "kPa") if top >= 1e3 else (1.0, "Pa")
+        label = label.replace("(Pa)", f"({unit})")
     for i, (t, u) in enumerate(profiles):
-        (ax.semilogy if log else ax.plot)(x * 1e3, u, color=cmap(i / max(1, len(profiles) - 1)),
+        (ax.semilogy if log else ax.plot)(x * 1e3, np.asarray(u) / scale,
+                                          color=cmap(i / max(1, len(profiles) - 1)),
                                           label=f"t = {t:.3g} s")
     ax.set(xlabel="x along the centre line (mm)", ylabel=label,
            title=f"{label.split(' (')[0]} along the centre line")

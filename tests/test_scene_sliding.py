@@ -151,3 +151,13 @@ def test_a_sliding_distance_sets_the_end_of_the_run():
     with pytest.raises(SceneError, match=r"time.outputs\[1\]"):  # checked against the new end
         scene_from_dict(_raw(sliding={"velocity": "1 mm/s", "distance": "5 mm"},
                              time={"outputs": ["10 s"]}))
+
+
+def test_issue23_item12_p2_with_cavitation_says_what_to_set_not_that_sliding_is_coming():
+    raw = _raw({}, effects={"cavitation": "mass-conserving"}, numerics={"element_degree": 2})
+    with pytest.raises(SceneError) as e:
+        refuse_not_simulated(scene_from_dict(raw))
+    assert str(e.value) == (
+        "numerics.element_degree = 2: not simulated yet with mass-conserving cavitation (its "
+        "film fraction is nodal, P1); set numerics.element_degree = 1 or effects.cavitation = "
+        "'none'")

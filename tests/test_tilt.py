@@ -179,3 +179,16 @@ def test_a_free_tilt_of_a_viscous_film_takes_its_first_step_at_the_default_start
     assert np.max(np.abs(u / closed - 1)) < 6e-3
     assert u[-1] < 0.1 * u0
     assert np.max(np.abs(s["tilt_rad"] * 12e-3 / u)) < 1e-3
+
+
+def test_issue23_item12_a_pivot_offset_with_a_held_tilt_is_one_warning_line():
+    from conftest import SCENES, run_cli
+
+    block1 = SCENES / "block1.toml"
+    r = run_cli("plan", block1, "--set", 'block.pivot_offset="3 mm"')
+    assert r.returncode == 0 and r.stderr.strip().splitlines() == [
+        "treadsim plan: warning: block.pivot_offset = 0.003 m is not used: block.tilt = "
+        "'held' keeps the plate level (the pivot is a free tilt's)"], r.stderr
+    free = run_cli("plan", block1, "--set", 'block.pivot_offset="3 mm"', "--set",
+                   'block.tilt="free"')
+    assert free.returncode == 0 and free.stderr == "", free.stderr

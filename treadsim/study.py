@@ -94,6 +94,12 @@ class Metric:
         suffix = METRICS[self.name][1]
         return f"{self.name}{arg}" + (f"_{suffix}" if suffix else "")
 
+    @property
+    def columns(self) -> list[str]:
+        """Its results.csv columns: ``column``, and beside the distance to steady friction
+        ``steady_reached`` (true/false; the distance is empty when it is false)."""
+        return [self.column] + ["steady_reached"] * (self.name == "distance_to_steady_friction")
+
 
 @dataclass(frozen=True)
 class Labelled:
@@ -307,6 +313,9 @@ def load_study(path: str | Path, overrides: list[str] | tuple = ()) -> Study:
                 or "key" not in axis:
             raise SceneError(f"sweep[{i}]", axis, "must be a table with key, values and "
                              "optional labels")
+        if not isinstance(axis["key"], str):
+            raise SceneError(f"sweep[{i}].key", axis["key"], "must be a dotted scene path in "
+                             "quotes, e.g. \"fluid.viscosity\", or \"hierarchy.levels\"")
         _check_key_path(axis["key"], base)
         keys.append(axis["key"])
         values = _axis_values(i, axis)
@@ -341,6 +350,10 @@ def load_study(path: str | Path, overrides: list[str] | tuple = ()) -> Study:
         raise SceneError("metrics", metrics, "must be a list of strings, e.g. "
                          "[\"time_to_contact 0.9\", \"final_contact\"]")
     metrics = [_parse_metric(m) for m in metrics]
+    for k, m in enumerate(metrics):
+        if m.column in [n.column for n in metrics[:k]]:
+            raise SceneError("metrics", m.text, f"repeats a metric (column {m.column}): "
+                             "name each once")
     cases = []
     for number, combo in enumerate(combos, 1):
         case_raw = json.loads(json.dumps(base))
@@ -457,6 +470,8 @@ def collect_metrics(metrics: list, summary: dict, series: dict) -> dict:
             v = (summary.get("sliding") or {}).get("steady", {}).get("friction_coefficient")
         elif m.name in SLIDING_METRICS:
             v = (summary.get("sliding") or {}).get(SLIDING_METRICS[m.name])
+            if m.name == "distance_to_steady_friction":
+                out["steady_reached"] = (summary.get("sliding") or {}).get("steady_reached")
         else:
             v = summary.get("final", {}).get("contact_area_ratio")
         out[m.column] = v
@@ -471,8 +486,8 @@ def _write_results(study: Study, outdir: Path) -> list[tuple[Case, str]]:
 
     Any process may do this at any time: a rewrite that raced with a case finishing
     elsewhere may miss that case, and the next rewrite (``--merge``, the study's end) has it."""
-    columns = ["case_id", *study.columns(), *[m.column for m in study.metrics], "status",
-               "reason", "wall_time_s"]
+    columns = ["case_id", *study.columns(), *[c for m in study.metrics for c in m.columns],
+               "status", "reason", "wall_time_s"]
     rows, missing = [], []
     for case in study.cases:
         why = damage(outdir, case)
@@ -489,17 +504,24 @@ def _write_results(study: Study, outdir: Path) -> list[tuple[Case, str]]:
         w = csv.DictWriter(fh, fieldnames=columns, extrasaction="ignore")
         w.writeheader()
         for r in rows:
-            w.writerow({k: ("" if r.get(k) is None else r.get(k)) for k in columns})
+            w.writerow({k: _cell(r.get(k)) for k in columns})
         fh.flush()
         os.fsync(fh.fileno())
     os.replace(tmp, outdir / "results.csv")
     return missing
 
 
+def _cell(value):
+    """A results.csv cell: empty for None, ``true``/``false`` as in JSON."""
+    if value is None:
+        return ""
+    return json.dumps(value) if isinstance(value, bool) else value
+
+
 def _with_metrics(study: Study, case: Case, outdir: Path, row: dict) -> dict:
     """A finished case's row, with metrics the study names but the row lacks (the study file
     gained a metric since the case ran) computed from the case's stored output, no solve."""
-    missing = [m for m in study.metrics if m.column not in row]
+    missing = [m for m in study.metrics if any(c not in row for c in m.columns)]
     folder = outdir / "cases" / case.case_id
     if missing and row.get("status") == "done":
         summary = json.loads((folder / "summary.json").read_text())
@@ -611,9 +633,9 @@ def select_cases(study: Study, case_ids=(), shard: str | None = None) -> list[Ca
     case of the study's order, from the I-th) name, in the study's order; None for the whole
     study. SceneError for an unknown id, or both options at once."""
     ids = [i.strip() for text in case_ids for i in text.split(",") if i.strip()]
-    if case_ids and shard:
+    if case_ids and shard is not None:
         raise SceneError("--shard", shard, "give --case or --shard, not both")
-    if shard:
+    if shard is not None:
         i, n = parse_shard(shard)
         return study.cases[i - 1::n]
     if not case_ids:
@@ -670,7 +692,7 @@ def _run_case(study: Study, case: Case, outdir: Path, comm, petsc_args,
     folder = outdir / "cases" / case.case_id
     work = Path(comm.bcast(str(folder.parent / f".{case.case_id}{PARTIAL}{_owner()}")
                           if comm.rank == 0 else None, root=0))
-    metrics = {m.column: None for m in study.metrics}
+    metrics = {c: None for m in study.metrics for c in m.columns}
     try:
         summary = run_scene(case.scene, work, comm, petsc_args, progress=False,
                             outputs=outputs).summary
@@ -816,12 +838,13 @@ def study(spec: Study, outdir: str | Path, resume: bool = False, petsc_args=(),
           outputs: str = "full") -> list[dict]:
     """Run ``spec`` (``treadsim.load_study``) into ``outdir`` from Python, as ``treadsim study``
     does (over MPI.COMM_WORLD; ``resume`` finishes a stopped one), and return results.csv's
-    rows: one dict per finished case, column -> value (numbers as floats, text as text, an
-    empty cell as None)."""
+    rows: one dict per finished case, column -> value (numbers as floats, ``true``/``false``
+    as booleans, text as text, an empty cell as None)."""
     outdir = Path(outdir)
     run_study(spec, outdir, resume, list(petsc_args), outputs=outputs)
+    cells = {"": None, "true": True, "false": False}
     with open(outdir / "results.csv", newline="") as fh:
-        return [{k: (None if v == "" else _number_or_text(v)) for k, v in row.items()}
+        return [{k: cells[v] if v in cells else _number_or_text(v) for k, v in row.items()}
                 for row in csv.DictReader(fh)]
 
 

@@ -237,11 +237,11 @@ def _run(args, petsc_args: list[str]) -> None:
             "PETSc options: " + " ".join(f"-{k} {v}".strip() for k, v in
                                          summary["provenance"]["petsc_options"]["solver"].items())])
     elif args.command == "plan":
-        from .plan import plan_command, plan_study_command
+        from .plan import plan_command
         from .scene import read_toml
 
         if "sweep" in read_toml(args.scene):  # a study file: each case's plan
-            from .study import load_study
+            from .study import load_study, plan_study_command
 
             plan_study_command(load_study(args.scene, args.set))
         else:

@@ -848,6 +848,29 @@ def study(spec: Study, outdir: str | Path, resume: bool = False, petsc_args=(),
                 for row in csv.DictReader(fh)]
 
 
+def plan_study_command(study) -> dict:
+    """Print each case of ``study`` (``treadsim.study.load_study``) with its swept values, its
+    block and method and its estimated cost, and the total (serial, and under the study's
+    longest-first schedule on 2 groups); return ``{case_id: seconds}``."""
+    from .outputs.report import case_label
+    from .problem import resolve
+
+    print(f"study: {study.path} ({len(study.cases)} cases)")
+    costs = {}
+    for case in study.cases:
+        effects = resolve(case.scene).effects
+        costs[case.case_id] = seconds = estimated_seconds(case)
+        print(f"  {case.case_id}  {case_label(study, case)}: {effects['block']['choice']}, "
+              f"{effects['method']['choice']}, ~{seconds:.3g} s")
+    total = sum(costs.values())
+    groups = schedule(list(costs.values()), 2)
+    longest = max(sum(list(costs.values())[i] for i in g) for g in groups) if groups else 0.0
+    print(f"cost: estimated {total:.3g} s in all (CPU s, a model: see treadsim/plan.py); "
+          f"~{longest:.3g} s wall under mpiexec -n {2 * study.ranks_per_case} "
+          f"({study.ranks_per_case} rank(s) a case)")
+    return costs
+
+
 class _CallableModule(types.ModuleType):
     """This module, callable as ``treadsim.study(spec, outdir)`` (``study`` above), as
     ``treadsim.run`` is."""

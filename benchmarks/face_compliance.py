@@ -26,7 +26,8 @@ For each scene and mesh size, in one run:
       Schur complement S (m x m, or 2m x 2m) is LU-factored (LAPACK) and C = T S^-1 B_face;
 3. checks: C_n sigma + C_t tau against ``face_deflection(sigma, tau)`` for random nodal
    stresses; reciprocity ``|M C - (M C)^T| / |M C|`` (M the film's lumped mass); (a) against
-   (b);
+   (b); the adjoint transfer back ``T' = M^-1 B^T`` (``adjoint_*``: symmetric ``M C'``) against
+   ``C``;
 4. one table; the SVD spectrum of C_n (modes above 1e-3, 1e-6 of the largest).
 
 Run (from the checkout; serial; BLAS on one thread):
@@ -301,7 +302,7 @@ def case(name: str, mesh_size: float, schur: str = "zx") -> dict:
         t1 = time.perf_counter()
         rhs = loads[idx, :].toarray() if schur == "zx" else B[0][idx, :].toarray()
         Y = scipy.linalg.lu_solve(lu, rhs, check_finite=False)[:m]
-        Cb = T @ Y
+        Cb = T @ Y  # Y: the face's u_z (m rows)
         out["schur_solve_map_s"] = time.perf_counter() - t1
         out["b_total_s"] = out["maps_s"] + time.perf_counter() - start
         out["schur_size"] = len(idx)
@@ -312,6 +313,18 @@ def case(name: str, mesh_size: float, schur: str = "zx") -> dict:
                                              / np.linalg.norm(Ct))
         out["b_normal_vs_face_deflection"] = float(np.linalg.norm(Cb[:, :n_f] @ sigma - w_n)
                                                    / np.linalg.norm(w_n))
+        # the adjoint transfer back, T' = M^-1 B^T (w_i: the face's u_z tested with the
+        # body's image of film hat function i, over its lumped mass), in place of T (point
+        # values): M C' = B^T K^-1 B is symmetric
+        rhs_b = rhs[:, :n_f]
+        Yn = Y[:, :n_f] if Y.shape[1] > n_f else Y
+        Cc = (rhs_b[:m].T @ Yn) / film.lumped_mass[:, None]
+        Mc = film.lumped_mass[:, None] * Cc
+        out["adjoint_reciprocity_MC"] = float(np.linalg.norm(Mc - Mc.T) / np.linalg.norm(Mc))
+        out["adjoint_vs_C_n"] = float(np.linalg.norm(Cc - Cn) / np.linalg.norm(Cn))
+        out["adjoint_vs_face_deflection"] = float(np.linalg.norm(Cc @ sigma - w_n)
+                                                  / np.linalg.norm(w_n))
+        del Cc, Mc
         del S, lu, Y, Cb
     except Exception as e:  # noqa: BLE001 - reported
         out["schur_error"] = f"{type(e).__name__}: {e}"

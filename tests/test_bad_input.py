@@ -343,3 +343,43 @@ def test_issue23_item12_an_empty_output_name_is_refused_not_the_current_folder(t
         f"treadsim {command}: error: -o '': give a folder name (an empty one would write into "
         "the current folder; -o . says so)"], r.stderr
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("args", [
+    ["run", "SCENE", "--outputs", "none"],
+    ["run", "--resume"],
+    ["study", "STUDY", "--shard", "-1/2"],
+    ["bogus"],
+])
+def test_a_bad_argument_is_one_line_not_the_usage_text(tmp_path, args):
+    """The probe round (tools/probe.py O02, K26, Y35): argparse's errors are one line."""
+    from conftest import ROOT
+
+    words = [str(ROOT / "studies" / "scenes" / "block1.toml") if a == "SCENE" else
+             str(ROOT / "studies" / "demo_sliding.toml") if a == "STUDY" else a for a in args]
+    r = run_cli(*words)
+    assert r.returncode == 2
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and "error: argument" in lines[0] and "usage" not in r.stderr
+
+
+def test_an_output_name_the_file_system_refuses_is_one_line(tmp_path):
+    """tools/probe.py D03: a 300-character folder name (ENAMETOOLONG)."""
+    from conftest import ROOT
+
+    r = run_cli("run", ROOT / "studies" / "scenes" / "block1.toml", "-o", tmp_path / ("x" * 300))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
+    assert "not a usable folder name" in r.stderr
+
+
+def test_a_newton_iterate_below_contact_prints_no_numpy_warning(tmp_path):
+    """tools/probe.py G04: a 1 m rise on the 25 mm protocol block sends iterates to u <= 0,
+    whose closure lookups fail the solve; the run ends in one line, without numpy's
+    'invalid value' warnings."""
+    from conftest import ROOT
+
+    r = run_cli("run", ROOT / "studies" / "scenes" / "protocol_block1.toml", "-o",
+                tmp_path / "out", "--set", "numerics.mesh_size=4", "--set", "time.end=12",
+                "--set", 'geometry.shape.kind="tilt"', "--set", 'geometry.shape.rise="1 m"')
+    assert r.returncode == 3 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    assert "RuntimeWarning" not in r.stderr

@@ -32,9 +32,17 @@ def _formats(text: str) -> list[str]:
     return formats
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse's parser with a one-line error (``prog: error: ...``, exit 2) instead of the
+    usage text and the error: bad input is one line (README)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def _common() -> argparse.ArgumentParser:
     """``-v`` / ``-q``, accepted before and after the sub-command."""
-    p = argparse.ArgumentParser(add_help=False)
+    p = _Parser(add_help=False)
     g = p.add_mutually_exclusive_group()
     g.add_argument("-v", "--verbose", action="store_true", default=argparse.SUPPRESS,
                    help="debug messages, and the traceback of an internal error")
@@ -56,7 +64,7 @@ def _scene_command(sub, name: str, help: str, output: str | None = None, epilog:
 
 
 def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="treadsim", parents=[_common()], epilog=EXIT_CODES,
         description="Squeeze-out of fluid from soft contacts with hierarchical drainage "
                     "channels. " + PETSC_HELP)
@@ -135,8 +143,12 @@ def check_output_folder(path: Path) -> None:
     probe folder is made and removed in it (or in its nearest existing parent)."""
     import tempfile
 
-    if path.exists() and not path.is_dir():
-        raise UserError(f"-o {path}: is a file, not a folder")
+    try:
+        if path.exists() and not path.is_dir():
+            raise UserError(f"-o {path}: is a file, not a folder")
+    except OSError as e:  # a name the file system refuses (too long, ...)
+        raise UserError(f"-o {str(path)[:80]}...: not a usable folder name ({e.strerror})") \
+            from None
     parent = path
     while not parent.exists():
         parent = parent.parent

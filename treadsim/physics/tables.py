@@ -65,10 +65,13 @@ class HermiteLogTable:
         self.coef = [np.ascontiguousarray(c) for c in np.vstack([below, inner, above]).T]
 
     def rows(self, lnu: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(row, t) of each point; row n marks points above the table, row 0 below it."""
+        """(row, t) of each point; row n marks points above the table, row 0 below it. A
+        NaN (the log of a Newton iterate's u <= 0) is no row: its lookup fails and the solve
+        with it (numpy's warnings about it are not printed: the solver reports the failure)."""
         s1 = lnu * (1.0 / self.dx)
         s1 += 1.0 - self.x0 / self.dx
-        row = np.clip(s1, 0.0, self.n).astype(np.intp)
+        with np.errstate(invalid="ignore"):
+            row = np.clip(s1, 0.0, self.n).astype(np.intp)
         s1 -= row
         return row, s1
 
@@ -109,7 +112,8 @@ def _exp_of_log(tab: HermiteLogTable, u: np.ndarray, derivative: bool, cap: floa
     """exp(y) (or its u-derivative), y extrapolated as documented in the module."""
     shape = np.shape(u)
     u = np.ravel(u)
-    row, t = tab.rows(np.log(u))
+    with np.errstate(invalid="ignore", divide="ignore"):  # u <= 0: see HermiteLogTable.rows
+        row, t = tab.rows(np.log(u))
     y, der = tab.value_and_slope(row, t) if derivative else (tab.value(row, t), None)
     above = np.flatnonzero(row == tab.n)
     xb, yb, db = tab.top
@@ -155,7 +159,8 @@ class TabulatedFlowFactor:
     def _eval(self, u, derivative: bool):
         shape = np.shape(u)
         u = np.ravel(u)
-        row, t = self._t.rows(np.log(u))
+        with np.errstate(invalid="ignore", divide="ignore"):  # u <= 0: HermiteLogTable.rows
+            row, t = self._t.rows(np.log(u))
         if derivative:
             out = self._t.value_and_slope(row, t)[1]
             out /= u

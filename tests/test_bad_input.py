@@ -276,7 +276,7 @@ def test_issue23_item1_every_dimension_has_an_example_for_its_message(dimension)
 
 @pytest.mark.parametrize("override, words", [
     ('sliding.velocity="1 c"', "sliding.velocity = '1 c': must be >= 0 m/s and <= 100 m/s"),
-    ('time.end="1e300 s"', "time.end = '1e300 s': must be > 0 s and <= 1e+09 s"),
+    ('time.end="1e300 s"', "time.end = '1e300 s': must be > 0 s and <= 1e+12 s"),
     ('rubber.youngs_modulus="1e20 Pa"',
      "rubber.youngs_modulus = '1e20 Pa': must be > 0 Pa and <= 1e+12 Pa"),
     ('fluid.viscosity="1e20 Pa*s"',

@@ -40,8 +40,9 @@ WAVENUMBER_RANGE = dict(lo=1e-2, lo_open=False, hi=1e11)
 
 MAX_VELOCITY = 100.0
 """Fastest sliding, m/s (360 km/h: a locked racing tyre)."""
-MAX_TIME = 1e9
-"""Longest run, s (about 30 years)."""
+MAX_TIME = 1e12
+"""Longest run, s (about 30,000 years: squeeze-out tests run to 1e10 s; sliding work is bounded
+by numerics.step_budget)."""
 
 STEPS_PER_DECADE = 25
 """Time steps per decade of a rigid block's time-stepped run (Block1 to 1e4 s; the step

@@ -60,31 +60,12 @@ def test_interrupt_stops_a_full_run_after_the_rows_so_far(tmp_path, monkeypatch)
     """A SIGINT during a step (here from inside the fifth Newton solve, where PETSc would
     swallow an exception) stops the loop before the next attempt: ``Interrupted`` with exit
     code 130, every accepted level in timeseries.csv, no summary."""
-    from treadsim import interrupt
-    from treadsim.fem import MPI
-    from treadsim.run import run_scene
     from treadsim.solvers.rigid import RigidFilm
 
-    real, calls = RigidFilm.solve_step, {"n": 0}
-
-    def signalled(self, *args):
-        calls["n"] += 1
-        if calls["n"] == 5:
-            os.kill(os.getpid(), signal.SIGINT)
-        return real(self, *args)
-
-    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-    monkeypatch.setattr(RigidFilm, "solve_step", signalled)
-    interrupt.install()
-    try:
-        with pytest.raises(interrupt.Interrupted) as info:
-            run_scene(_scene(), tmp_path, MPI.COMM_WORLD, [], progress=False)
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
-        interrupt._requested = None  # the flag of the signal this test sent
+    info, calls = _signalled_run(monkeypatch, tmp_path, RigidFilm, "solve_step", 5,
+                                 signal.SIGINT)
     assert info.value.exit_code == 130
-    assert calls["n"] == 5  # no attempt after the signalled one
+    assert calls == 5  # no attempt after the signalled one
     with open(tmp_path / "timeseries.csv") as f:
         rows = list(csv.DictReader(f))
     assert 2 <= len(rows) <= 6  # t0 and the accepted steps of the 5 attempts, as they came
@@ -98,31 +79,12 @@ def test_a_signal_within_a_newton_solve_ends_it_at_its_next_residual(tmp_path, m
     long solve, grid2 from 1 nm, went on for minutes after the signal): ``Interrupted`` with
     exit code 143 and no residual after the signalled one; the rows so far are written and
     their volume balance (film plus drain outflow) holds to 1e-9."""
-    from treadsim import interrupt
-    from treadsim.fem import MPI
-    from treadsim.run import run_scene
     from treadsim.solvers.blocks import FilmBlock
 
-    real, calls = FilmBlock._residual, {"n": 0}
-
-    def signalled(self, *args):
-        calls["n"] += 1
-        if calls["n"] == 11:
-            os.kill(os.getpid(), signal.SIGTERM)
-        return real(self, *args)
-
-    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-    monkeypatch.setattr(FilmBlock, "_residual", signalled)
-    interrupt.install()
-    try:
-        with pytest.raises(interrupt.Interrupted) as info:
-            run_scene(_scene(), tmp_path, MPI.COMM_WORLD, [], progress=False)
-    finally:
-        for s, h in previous.items():
-            signal.signal(s, h)
-        interrupt._requested = None  # the flag of the signal this test sent
+    info, calls = _signalled_run(monkeypatch, tmp_path, FilmBlock, "_residual", 11,
+                                 signal.SIGTERM)
     assert info.value.exit_code == 143
-    assert calls["n"] == 11
+    assert calls == 11
     with open(tmp_path / "timeseries.csv") as f:
         rows = list(csv.DictReader(f))
     assert 2 <= len(rows) < 11
@@ -146,3 +108,32 @@ def test_misspelt_petsc_option_is_named_and_global_options_reach_petsc(tmp_path)
     assert out.returncode == 0, out.stderr
     assert "-snes_rtoll" in out.stderr and "not used" in out.stderr
     assert "There are no unused options" in out.stdout + out.stderr
+
+
+def _signalled_run(monkeypatch, outdir, cls, method: str, at: int, signum):
+    """Run ``_scene()`` into ``outdir`` with ``cls.method`` sending ``signum`` to this
+    process on its ``at``-th call; returns (the ``Interrupted`` it raised, the calls made).
+    The signal handlers and the interrupt flag are put back afterwards."""
+    from treadsim import interrupt
+    from treadsim.fem import MPI
+    from treadsim.run import run_scene
+
+    real, calls = getattr(cls, method), {"n": 0}
+
+    def signalled(self, *args):
+        calls["n"] += 1
+        if calls["n"] == at:
+            os.kill(os.getpid(), signum)
+        return real(self, *args)
+
+    previous = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    monkeypatch.setattr(cls, method, signalled)
+    interrupt.install()
+    try:
+        with pytest.raises(interrupt.Interrupted) as info:
+            run_scene(_scene(), outdir, MPI.COMM_WORLD, [], progress=False)
+    finally:
+        for s, h in previous.items():
+            signal.signal(s, h)
+        interrupt._requested = None  # the flag of the signal this test sent
+    return info, calls["n"]

@@ -637,7 +637,7 @@ def seq_overwrite_stopped(ctx: Ctx, pr: Probe, d: Path):
     args = ["run", P1, "-o", o, "--overwrite", *SLOW]
     t0 = time.monotonic()
     p = ctx.popen(args)
-    time.sleep(6)
+    time.sleep(2)  # within its start-up or its first steps (an idle machine ran it in 6 s)
     if p.poll() is None:
         p.send_signal(signal.SIGTERM)
     r = finish(p, args, 240, t0)
@@ -646,7 +646,7 @@ def seq_overwrite_stopped(ctx: Ctx, pr: Probe, d: Path):
     if old is None or new != old:
         bad.append("the old results were not kept")
     pr.shown = (f"treadsim run {P1} -o {o} {' '.join(FAST)}; treadsim run {P1} -o {o} --overwrite "
-                f"{' '.join(SLOW)} & sleep 6; kill -TERM $!")
+                f"{' '.join(SLOW)} & sleep 2; kill -TERM $!")
     return r, bad
 
 

@@ -301,11 +301,11 @@ class RigidFilm(FilmBlock):
         disjoining pressure Pi (Pa) of the local separation of a free tilt."""
         local = self._local_separation(u, rise)[: self._n_owned]
         cl, m = self.closures, self._block_mass
-        area = cl.contact_area_ratio(local)
+        area, contact = cl.contact_area_ratio(local), cl.contact_pressure(local)
         sums = self.comm.allreduce(np.array([
-            float(np.dot(m, cl.contact_pressure(local))),
+            float(np.dot(m, contact)),
             float(np.dot(m, area)) if area is not None else 0.0,
-            float(np.dot(m, cl.normal_stress(local) - cl.contact_pressure(local)))]),
+            float(np.dot(m, cl.normal_stress(local) - contact))]),
             op=MPI.SUM)
         return (sums[0] / self.block_area,
                 None if area is None else sums[1] / self.block_area, sums[2] / self.block_area)

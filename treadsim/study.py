@@ -656,6 +656,12 @@ def select_cases(study: Study, case_ids=(), shard: str | None = None) -> list[Ca
 def estimated_seconds(case: Case) -> float:
     """``treadsim plan``'s estimate of a case's run time, s (0 for a case that cannot run:
     it fails at once)."""
+    return _planned(case)[1]
+
+
+def _planned(case: Case) -> tuple[dict | None, float]:
+    """(the case's resolved effects, ``estimated_seconds``); (None, 0) for a case that cannot
+    run."""
     from .geometry import estimate_elements
     from .plan import estimate
     from .problem import resolve
@@ -663,9 +669,10 @@ def estimated_seconds(case: Case) -> float:
     try:
         problem = resolve(case.scene)
         elements = estimate_elements(problem.scene.geometry, problem.scene.numerics)
-        return float(estimate(problem.scene, problem.effects, elements)["estimated_seconds"])
+        seconds = estimate(problem.scene, problem.effects, elements)["estimated_seconds"]
+        return problem.effects, float(seconds)
     except UserError:
-        return 0.0
+        return None, 0.0
 
 
 def schedule(costs: list[float], groups: int) -> list[list[int]]:
@@ -858,8 +865,10 @@ def plan_study_command(study) -> dict:
     print(f"study: {study.path} ({len(study.cases)} cases)")
     costs = {}
     for case in study.cases:
-        effects = resolve(case.scene).effects
-        costs[case.case_id] = seconds = estimated_seconds(case)
+        effects, costs[case.case_id] = _planned(case)
+        if effects is None:  # the case's own one-line error
+            resolve(case.scene)
+        seconds = costs[case.case_id]
         print(f"  {case.case_id}  {case_label(study, case)}: {effects['block']['choice']}, "
               f"{effects['method']['choice']}, ~{seconds:.3g} s")
     total = sum(costs.values())

@@ -81,6 +81,8 @@ def _make(folder: Path) -> bool:
     try:
         folder.mkdir(parents=True)
     except FileExistsError:
+        if folder.is_dir():  # another process (a shard) made it since the check above
+            return False
         raise UserError(f"-o {folder}: exists and is not a folder") from None
     except OSError as e:
         raise UserError(f"-o {folder}: cannot create the output folder: "
